@@ -1,0 +1,214 @@
+//! Labelling samples from the score matrix: `fill` (argmax) and `gaps` (the paper's
+//! Algorithm 1).
+
+use std::fmt;
+use std::str::FromStr;
+
+use ndarray::{Array1, ArrayView2, Axis};
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+
+/// The label of a sample no sub-task was assigned to.
+pub const UNLABELLED: i64 = -1;
+
+/// How samples are labelled from the score matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Mode {
+    /// Every sample gets the sub-task with the highest score (ties to the lowest index); a
+    /// sub-task may win nowhere. What the authors' public code does.
+    #[default]
+    Fill,
+    /// Greedy placement, best sub-task first, each at most once and never over an earlier
+    /// one; samples left over are [`UNLABELLED`]. The paper's Algorithm 1.
+    Gaps,
+}
+
+impl Mode {
+    /// The names [`Mode::from_str`] accepts.
+    pub const NAMES: &'static [&'static str] = &["fill", "gaps"];
+
+    /// The lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Fill => "fill",
+            Mode::Gaps => "gaps",
+        }
+    }
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Mode {
+    type Err = Error;
+    /// Parses "fill" or "gaps" (any case).
+    fn from_str(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "fill" => Ok(Mode::Fill),
+            "gaps" => Ok(Mode::Gaps),
+            _ => Err(Error::UnknownName { kind: "mode", given: s.into(), valid: Self::NAMES }),
+        }
+    }
+}
+
+/// `Z_k = argmax_i Q[k, i]`, ties to the lowest `i`.
+///
+/// ```
+/// let q = ndarray::array![[1.0, 2.0], [3.0, 3.0]];
+/// assert_eq!(pfcs_core::fill(q.view()).to_vec(), vec![1, 0]);
+/// ```
+pub fn fill(q: ArrayView2<f64>) -> Array1<i64> {
+    let rows: Vec<i64> = q
+        .axis_iter(Axis(0))
+        .into_par_iter()
+        .map(|row| {
+            let mut best = 0;
+            for (i, &v) in row.iter().enumerate() {
+                if v > row[best] {
+                    best = i;
+                }
+            }
+            if row.is_empty() {
+                UNLABELLED
+            } else {
+                best as i64
+            }
+        })
+        .collect();
+    Array1::from(rows)
+}
+
+/// The paper's Algorithm 1 (SPEC.md): repeatedly take the sub-task holding the global
+/// maximum of `Q` (first column on ties), start at its best sample `j` (first row on ties),
+/// label up to `lengths[i]` free samples from `j`, then retire that column and those rows.
+///
+/// `Q` is not modified: retired rows are exactly the labelled ones, so each column only
+/// keeps its best free row, rescanned when that row is taken.
+///
+/// ```
+/// let q = ndarray::array![[5.0, 1.0], [5.0, 4.0], [0.0, 4.0]];
+/// let z = pfcs_core::gaps(q.view(), &[2, 2]).unwrap();
+/// assert_eq!(z.to_vec(), vec![0, 0, 1]);
+/// ```
+pub fn gaps(q: ArrayView2<f64>, lengths: &[usize]) -> Result<Array1<i64>> {
+    let (t, m) = q.dim();
+    if lengths.len() != m {
+        return Err(Error::ShapeMismatch(format!(
+            "{} sub-task lengths given for a score matrix with {m} columns",
+            lengths.len()
+        )));
+    }
+    let mut z = vec![UNLABELLED; t];
+    let mut best: Vec<Option<(f64, usize)>> =
+        (0..m).into_par_iter().map(|i| best_free_row(q, i, &z)).collect();
+    loop {
+        // The first column holding the largest remaining value.
+        let mut pick: Option<(usize, f64, usize)> = None;
+        for (i, b) in best.iter().enumerate() {
+            if let Some((v, j)) = *b {
+                if v > f64::NEG_INFINITY && pick.is_none_or(|(_, pv, _)| v > pv) {
+                    pick = Some((i, v, j));
+                }
+            }
+        }
+        let Some((i, _, j)) = pick else { break };
+        let mut k = 0;
+        while j + k < t && k < lengths[i] && z[j + k] == UNLABELLED {
+            z[j + k] = i as i64;
+            k += 1;
+        }
+        best[i] = None;
+        let taken = j..j + k;
+        let stale: Vec<usize> = (0..m)
+            .filter(|&c| best[c].is_some_and(|(_, r)| taken.contains(&r)))
+            .collect();
+        let fresh: Vec<_> = stale.par_iter().map(|&c| best_free_row(q, c, &z)).collect();
+        for (c, b) in stale.into_iter().zip(fresh) {
+            best[c] = b;
+        }
+    }
+    Ok(Array1::from(z))
+}
+
+/// The largest value of column `c` over unlabelled rows, with its first row.
+fn best_free_row(q: ArrayView2<f64>, c: usize, z: &[i64]) -> Option<(f64, usize)> {
+    let col = q.column(c);
+    let mut best: Option<(f64, usize)> = None;
+    for (r, (&v, &label)) in col.iter().zip(z).enumerate() {
+        if label == UNLABELLED && best.is_none_or(|(bv, _)| v > bv) {
+            best = Some((v, r));
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::{array, Array2};
+
+    /// Algorithm 1 exactly as written, mutating a copy of `Q`.
+    fn literal(q: &Array2<f64>, lengths: &[usize]) -> Vec<i64> {
+        let mut q = q.clone();
+        let (t, m) = q.dim();
+        let mut z = vec![-1i64; t];
+        while q.iter().cloned().fold(f64::NEG_INFINITY, f64::max) > f64::NEG_INFINITY {
+            let colmax: Vec<f64> =
+                (0..m).map(|c| q.column(c).iter().cloned().fold(f64::NEG_INFINITY, f64::max)).collect();
+            let g = colmax.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let i = colmax.iter().position(|&v| v == g).unwrap();
+            let j = q.column(i).iter().position(|&v| v == g).unwrap();
+            let mut k = 0;
+            while j + k < t && k < lengths[i] && z[j + k] == -1 {
+                k += 1;
+            }
+            for r in j..j + k {
+                z[r] = i as i64;
+            }
+            q.column_mut(i).fill(f64::NEG_INFINITY);
+            for r in j..j + k {
+                q.row_mut(r).fill(f64::NEG_INFINITY);
+            }
+        }
+        z
+    }
+
+    #[test]
+    fn fill_ties_to_lowest() {
+        let q = array![[1.0, 1.0, 0.0], [0.0, 2.0, 2.0], [-1.0, -3.0, -0.5]];
+        assert_eq!(fill(q.view()).to_vec(), vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn gaps_matches_the_literal_algorithm() {
+        let mut s = 11u64;
+        for trial in 0..400 {
+            let t = 1 + trial % 23;
+            let m = 1 + trial % 5;
+            let q = Array2::from_shape_fn((t, m), |_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 40) % 5) as f64 // many ties
+            });
+            let lengths: Vec<usize> = (0..m).map(|i| 1 + (i * 7 + trial) % t).collect();
+            assert_eq!(gaps(q.view(), &lengths).unwrap().to_vec(), literal(&q, &lengths), "{q:?}");
+        }
+    }
+
+    #[test]
+    fn gaps_stops_at_a_taken_sample() {
+        // Sub-task 0 wins rows 2..4; sub-task 1's best free row is 1, its run stops at row 2.
+        let q = array![[0.0, 1.0], [0.0, 3.0], [9.0, 0.0], [9.0, 0.0]];
+        assert_eq!(gaps(q.view(), &[2, 3]).unwrap().to_vec(), vec![-1, 1, 0, 0]);
+    }
+
+    #[test]
+    fn names_parse() {
+        assert_eq!("GAPS".parse::<Mode>().unwrap(), Mode::Gaps);
+        let e = "nope".parse::<Mode>().unwrap_err().to_string();
+        assert!(e.contains("fill") && e.contains("gaps"), "{e}");
+    }
+}

@@ -1,0 +1,440 @@
+//! Sliding similarity curves: the direct definition and an exact FFT overlap-save path.
+//!
+//! The FFT path transforms the demonstration once per block and reuses that spectrum for
+//! every sub-task; dimensions are summed in the frequency domain, so one inverse FFT per
+//! block and sub-task gives the whole correlation. Blocks are independent, so they run in
+//! parallel and every output is computed by the same operations whatever the thread count.
+
+use std::fmt;
+use std::str::FromStr;
+use std::sync::Arc;
+
+use ndarray::{ArrayView2, CowArray, Ix2};
+use rayon::prelude::*;
+use realfft::num_complex::Complex;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+
+use crate::error::{Error, Result};
+use crate::metric::{unit_tangents, Correlated, Metric};
+
+/// How similarity curves are computed. Both methods give the same numbers to rounding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Method {
+    /// The cheaper of the two by a cost model of `T`, `t` and `d` (the default).
+    #[default]
+    Auto,
+    /// The definition, `O(T t d)` per sub-task.
+    Direct,
+    /// FFT overlap-save, `O(T d log t)` per sub-task.
+    Fft,
+}
+
+impl Method {
+    /// The names [`Method::from_str`] accepts.
+    pub const NAMES: &'static [&'static str] = &["auto", "direct", "fft"];
+
+    /// The lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Auto => "auto",
+            Method::Direct => "direct",
+            Method::Fft => "fft",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = Error;
+    /// Parses "auto", "direct" or "fft" (any case).
+    fn from_str(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "auto" => Ok(Method::Auto),
+            "direct" => Ok(Method::Direct),
+            "fft" => Ok(Method::Fft),
+            _ => Err(Error::UnknownName { kind: "method", given: s.into(), valid: Self::NAMES }),
+        }
+    }
+}
+
+// Cost model, in nanoseconds on one core (measured with `cargo bench -p pfcs-core`): one
+// multiply-add of the direct sum, one `n log2 n` unit of a real FFT, one complex
+// multiply-add in the spectrum, one output sample of the post-processing.
+const DIRECT_NS: f64 = 0.12;
+const FFT_NS: f64 = 0.45;
+const CMUL_NS: f64 = 0.9;
+const POST_NS: f64 = 1.5;
+
+/// Curves for validated input: one per sub-task, of length `T - t_i + 1`.
+pub(crate) fn curves(
+    metric: Metric,
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    method: Method,
+) -> Vec<Vec<f64>> {
+    let d = x.ncols();
+    let v_len = metric.transformed_len(x.nrows());
+    let u_lens: Vec<usize> = ys.iter().map(|y| metric.transformed_len(y.nrows())).collect();
+    let method = match method {
+        Method::Auto => {
+            let direct = direct_cost(v_len, &u_lens, d);
+            let (_, fft) = fft_block(v_len, &u_lens, d);
+            if direct <= fft {
+                Method::Direct
+            } else {
+                Method::Fft
+            }
+        }
+        m => m,
+    };
+    match method {
+        Method::Direct => direct_curves(metric, x, ys),
+        _ => fft_curves(metric, x, ys),
+    }
+}
+
+/// Predicted time of the direct method, in nanoseconds.
+pub(crate) fn direct_cost(v_len: usize, u_lens: &[usize], d: usize) -> f64 {
+    u_lens.iter().map(|&t| (v_len - t + 1) as f64 * (t * d) as f64 * DIRECT_NS).sum()
+}
+
+/// The FFT block size with the least predicted time, and that time in nanoseconds.
+pub(crate) fn fft_block(v_len: usize, u_lens: &[usize], d: usize) -> (usize, f64) {
+    let t_max = u_lens.iter().copied().max().unwrap_or(1);
+    let t_min = u_lens.iter().copied().min().unwrap_or(1);
+    let outputs = v_len - t_min + 1;
+    let m = u_lens.len() as f64;
+    let mut best = (0, f64::INFINITY);
+    // Powers of two from the smallest that fits a sub-task up to one block for everything.
+    let mut n = (2 * t_max).next_power_of_two().max(16);
+    let last = (v_len + 1).next_power_of_two().max(n);
+    while n <= last {
+        let step = n - t_max + 1;
+        let blocks = outputs.div_ceil(step) as f64;
+        let nf = n as f64;
+        let per_block = (d as f64 + m) * FFT_NS * nf * nf.log2()
+            + m * d as f64 * (nf / 2.0 + 1.0) * CMUL_NS
+            + m * nf * POST_NS;
+        let cost = blocks * per_block;
+        if cost < best.1 {
+            best = (n, cost);
+        }
+        n *= 2;
+    }
+    best
+}
+
+/// The definition: every offset, every term.
+fn direct_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec<Vec<f64>> {
+    let d = x.ncols();
+    let prepare = |a| prepared(metric, a);
+    let v = prepare(x);
+    let v_flat = flat(&v);
+    ys.iter()
+        .map(|y| {
+            let u = prepare(*y);
+            let u_flat = flat(&u);
+            let width = u_flat.len();
+            let mut out = vec![0.0; v.nrows() - u.nrows() + 1];
+            out.par_chunks_mut(4096).enumerate().for_each(|(c, chunk)| {
+                for (q, o) in chunk.iter_mut().enumerate() {
+                    let n = (c * 4096 + q) * d;
+                    *o = window_sum(metric, &u_flat, &v_flat[n..n + width]);
+                }
+            });
+            out
+        })
+        .collect()
+}
+
+/// What the direct sum runs over: the rows themselves (COS: their unit tangents), row-major.
+fn prepared(metric: Metric, a: ArrayView2<'_, f64>) -> CowArray<'_, f64, Ix2> {
+    match metric {
+        Metric::Cos => unit_tangents(a).into(),
+        _ if a.is_standard_layout() => a.into(),
+        _ => a.as_standard_layout().into_owned().into(),
+    }
+}
+
+/// A row-major array as one slice (borrowed where it already is one).
+fn flat<'a>(a: &'a CowArray<f64, Ix2>) -> std::borrow::Cow<'a, [f64]> {
+    match a.as_slice() {
+        Some(s) => s.into(),
+        None => a.iter().copied().collect::<Vec<_>>().into(),
+    }
+}
+
+/// `Σ_p SIM` over a flattened window, in eight fixed lanes (vectorisable, deterministic).
+#[inline]
+fn window_sum(metric: Metric, u: &[f64], v: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 8];
+    let (uc, vc) = (u.chunks_exact(8), v.chunks_exact(8));
+    let (ur, vr) = (uc.remainder(), vc.remainder());
+    match metric {
+        Metric::Sse => {
+            for (a, b) in uc.zip(vc) {
+                for l in 0..8 {
+                    let e = a[l] - b[l];
+                    lanes[l] += e * e;
+                }
+            }
+            let tail: f64 = ur.iter().zip(vr).map(|(a, b)| (a - b) * (a - b)).sum();
+            -(lanes.iter().sum::<f64>() + tail)
+        }
+        Metric::Ccs | Metric::Cos => {
+            for (a, b) in uc.zip(vc) {
+                for l in 0..8 {
+                    lanes[l] += a[l] * b[l];
+                }
+            }
+            let tail: f64 = ur.iter().zip(vr).map(|(a, b)| a * b).sum();
+            lanes.iter().sum::<f64>() + tail
+        }
+    }
+}
+
+/// Overlap-save FFT correlation of every sub-task, sharing the demonstration's spectra.
+fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec<Vec<f64>> {
+    let d = x.ncols();
+    let centre = metric.centre(x);
+    let subs: Vec<Correlated> = ys.par_iter().map(|y| metric.correlated(*y, &centre)).collect();
+    let v_len = metric.transformed_len(x.nrows());
+    let u_lens: Vec<usize> = subs.iter().map(|s| s.u.nrows()).collect();
+    let t_max = u_lens.iter().copied().max().unwrap_or(1);
+    let (n, _) = fft_block(v_len, &u_lens, d);
+    let h = n / 2 + 1;
+    let step = n - t_max + 1;
+
+    let mut planner = RealFftPlanner::<f64>::new();
+    let r2c = planner.plan_fft_forward(n);
+    let c2r = planner.plan_fft_inverse(n);
+
+    // Conjugated spectra of every sub-task and dimension: correlation is conj(U)·V.
+    let spectra: Vec<Vec<Complex<f64>>> = subs
+        .par_iter()
+        .map(|s| {
+            let mut out = vec![Complex::default(); d * h];
+            let mut buf = vec![0.0; n];
+            let mut scratch = r2c.make_scratch_vec();
+            for j in 0..d {
+                buf.iter_mut().for_each(|b| *b = 0.0);
+                buf.iter_mut().zip(s.u.column(j)).for_each(|(b, &v)| *b = v);
+                let dst = &mut out[j * h..(j + 1) * h];
+                let _ = r2c.process_with_scratch(&mut buf, dst, &mut scratch);
+                dst.iter_mut().for_each(|c| *c = c.conj());
+            }
+            out
+        })
+        .collect();
+
+    let mut curves: Vec<Vec<f64>> = u_lens.iter().map(|&t| vec![0.0; v_len - t + 1]).collect();
+    let blocks = curves.iter().map(Vec::len).max().unwrap_or(0).div_ceil(step);
+    let mut work: Vec<Vec<(usize, &mut [f64])>> = (0..blocks).map(|_| Vec::new()).collect();
+    for (i, curve) in curves.iter_mut().enumerate() {
+        for (b, chunk) in curve.chunks_mut(step).enumerate() {
+            work[b].push((i, chunk));
+        }
+    }
+
+    let needs_energy = subs.iter().any(|s| s.energy);
+    let kernel = BlockKernel { r2c: r2c.clone(), c2r: c2r.clone(), n, d };
+    work.into_par_iter().enumerate().for_each_init(
+        || kernel.scratch(),
+        |scr, (b, outputs)| {
+            let start = b * step;
+            let len = n.min(v_len - start);
+            scr.cols.iter_mut().for_each(|v| *v = 0.0);
+            metric.fill_columns(x, &centre, start, len, &mut scr.cols, n);
+            kernel.forward(scr);
+            if needs_energy {
+                for k in 0..n {
+                    scr.energy[k] = (0..d).map(|j| scr.cols[j * n + k].powi(2)).sum();
+                }
+            }
+            for (i, out) in outputs {
+                let sub = &subs[i];
+                kernel.correlate(scr, &spectra[i]);
+                let scale = sub.scale / n as f64;
+                if sub.energy {
+                    let mut w = NeumaierSum::default();
+                    let t = sub.u.nrows();
+                    scr.energy[..t].iter().for_each(|&e| w.add(e));
+                    let last = out.len() - 1;
+                    for (q, o) in out.iter_mut().enumerate() {
+                        *o = scale * scr.real[q] + sub.offset - w.value();
+                        if q < last {
+                            w.add(scr.energy[q + t]);
+                            w.add(-scr.energy[q]);
+                        }
+                    }
+                } else {
+                    for (o, &r) in out.iter_mut().zip(&scr.real) {
+                        *o = scale * r + sub.offset;
+                    }
+                }
+            }
+        },
+    );
+    curves
+}
+
+/// The FFT plans shared by every block.
+struct BlockKernel {
+    r2c: Arc<dyn RealToComplex<f64>>,
+    c2r: Arc<dyn ComplexToReal<f64>>,
+    n: usize,
+    d: usize,
+}
+
+/// One worker's buffers, reused from block to block.
+struct Scratch {
+    cols: Vec<f64>,
+    input: Vec<f64>,
+    spec: Vec<Complex<f64>>,
+    acc: Vec<Complex<f64>>,
+    real: Vec<f64>,
+    energy: Vec<f64>,
+    fwd: Vec<Complex<f64>>,
+    inv: Vec<Complex<f64>>,
+}
+
+impl BlockKernel {
+    fn scratch(&self) -> Scratch {
+        let h = self.n / 2 + 1;
+        Scratch {
+            cols: vec![0.0; self.d * self.n],
+            input: vec![0.0; self.n],
+            spec: vec![Complex::default(); self.d * h],
+            acc: vec![Complex::default(); h],
+            real: vec![0.0; self.n],
+            energy: vec![0.0; self.n],
+            fwd: self.r2c.make_scratch_vec(),
+            inv: self.c2r.make_scratch_vec(),
+        }
+    }
+
+    /// Spectra of the block's columns.
+    fn forward(&self, s: &mut Scratch) {
+        let (n, h) = (self.n, self.n / 2 + 1);
+        for j in 0..self.d {
+            s.input.copy_from_slice(&s.cols[j * n..(j + 1) * n]);
+            let _ = self.r2c.process_with_scratch(&mut s.input, &mut s.spec[j * h..(j + 1) * h], &mut s.fwd);
+        }
+    }
+
+    /// `s.real` = unnormalised circular correlation of the block with one sub-task, summed
+    /// over dimensions in the frequency domain.
+    fn correlate(&self, s: &mut Scratch, conj_spectrum: &[Complex<f64>]) {
+        let h = self.n / 2 + 1;
+        s.acc.iter_mut().for_each(|c| *c = Complex::default());
+        for j in 0..self.d {
+            let (v, u) = (&s.spec[j * h..(j + 1) * h], &conj_spectrum[j * h..(j + 1) * h]);
+            for ((a, &p), &q) in s.acc.iter_mut().zip(v).zip(u) {
+                *a += p * q;
+            }
+        }
+        // A real signal's spectrum is real at DC and Nyquist; clear the rounding there.
+        s.acc[0].im = 0.0;
+        s.acc[h - 1].im = 0.0;
+        let _ = self.c2r.process_with_scratch(&mut s.acc, &mut s.real, &mut s.inv);
+    }
+}
+
+/// Neumaier's compensated sum: the windowed energies of the FFT path slide over a block
+/// without drifting.
+#[derive(Default)]
+struct NeumaierSum {
+    sum: f64,
+    comp: f64,
+}
+
+impl NeumaierSum {
+    #[inline]
+    fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.comp += (self.sum - t) + x;
+        } else {
+            self.comp += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+    #[inline]
+    fn value(&self) -> f64 {
+        self.sum + self.comp
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::{array, Array2};
+
+    fn lcg(seed: u64, len: usize) -> Vec<f64> {
+        let mut s = seed;
+        (0..len)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            })
+            .collect()
+    }
+
+    #[test]
+    fn ccs_by_hand() {
+        let x = array![[1.0], [2.0], [3.0]];
+        let y = array![[1.0], [1.0]];
+        for m in [Method::Direct, Method::Fft] {
+            let c = curves(Metric::Ccs, x.view(), &[y.view()], m);
+            assert!((c[0][0] - 3.0).abs() < 1e-12 && (c[0][1] - 5.0).abs() < 1e-12, "{m}: {c:?}");
+        }
+    }
+
+    #[test]
+    fn sse_and_cos_by_hand() {
+        let x = array![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [1.0, 1.0]];
+        let y = array![[0.0, 0.0], [1.0, 0.0]];
+        for m in [Method::Direct, Method::Fft] {
+            let s = curves(Metric::Sse, x.view(), &[y.view()], m);
+            // offset 1: ‖(-1,0)‖² + ‖(0,-1)‖²; offset 2: ‖(-1,-1)‖² + ‖(0,-1)‖².
+            let want = [0.0, -2.0, -3.0];
+            for (a, b) in s[0].iter().zip(want) {
+                assert!((a - b).abs() < 1e-12, "{m}: {:?}", s[0]);
+            }
+            let c = curves(Metric::Cos, x.view(), &[y.view()], m);
+            // tangents of x: (1,0), (0,1), (0,0); of y: (1,0).
+            let want = [1.0, 0.0, 0.0];
+            for (a, b) in c[0].iter().zip(want) {
+                assert!((a - b).abs() < 1e-12, "{m}: {:?}", c[0]);
+            }
+        }
+    }
+
+    #[test]
+    fn fft_matches_direct_on_large_offsets() {
+        let (t_len, d) = (3000, 3);
+        let x = Array2::from_shape_vec((t_len, d), lcg(1, t_len * d)).unwrap().mapv(|v| 1e3 + 1e-3 * v);
+        let y = x.slice(ndarray::s![1000..1400, ..]).mapv(|v| v + 1e-4);
+        let y2 = Array2::from_shape_vec((77, d), lcg(2, 77 * d)).unwrap().mapv(|v| 1e3 + 1e-3 * v);
+        for metric in Metric::ALL {
+            let a = curves(metric, x.view(), &[y.view(), y2.view()], Method::Direct);
+            let b = curves(metric, x.view(), &[y.view(), y2.view()], Method::Fft);
+            for (i, (ca, cb)) in a.iter().zip(&b).enumerate() {
+                let tu = [y.nrows(), y2.nrows()][i];
+                let bound = match metric {
+                    Metric::Ccs => 1e6 * (tu * d) as f64,
+                    Metric::Sse => 1e-6 * (tu * d) as f64,
+                    Metric::Cos => tu as f64,
+                };
+                for (p, q) in ca.iter().zip(cb) {
+                    assert!((p - q).abs() <= 1e-9 * bound, "{metric} sub-task {i}: {p} vs {q}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,101 @@
+//! Every way an input can be rejected, with a message that says how to fix it.
+
+use std::fmt;
+
+/// Which input array an error refers to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Input {
+    /// The full-task demonstration `X`.
+    Demo,
+    /// Sub-task demonstration number `i` (0-based, in the order given).
+    Subtask(usize),
+}
+
+/// Why a computation was refused. Nothing in this crate panics on bad input; it returns one
+/// of these instead.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Error {
+    /// The demonstration has no samples.
+    EmptyDemo,
+    /// The arrays have zero columns.
+    NoDimensions,
+    /// The list of sub-tasks is empty.
+    NoSubtasks,
+    /// A sub-task has a different number of dimensions (columns) than the demonstration.
+    DimensionMismatch { subtask: usize, expected: usize, found: usize },
+    /// A sub-task has fewer samples than the metric needs (COS needs two for one tangent).
+    SubtaskTooShort { subtask: usize, len: usize, min: usize, metric: &'static str },
+    /// A sub-task is longer than the demonstration, so it fits at no offset.
+    SubtaskTooLong { subtask: usize, len: usize, demo_len: usize },
+    /// An input holds NaN or an infinity.
+    NonFinite { input: Input, row: usize, col: usize, value: f64 },
+    /// The similarity overflowed (values so large that their squares or products are not
+    /// representable in `f64`).
+    Overflow { subtask: usize },
+    /// A metric, mode or method name that does not exist.
+    UnknownName { kind: &'static str, given: String, valid: &'static [&'static str] },
+    /// Arrays handed to a lower-level function (score matrix, assignment) disagree in size.
+    ShapeMismatch(String),
+}
+
+/// The result type of this crate.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Renders the message with sub-tasks named by `name` (the Python binding passes the
+    /// user's names; `Display` uses "sub-task 2").
+    pub fn render(&self, name: &dyn Fn(usize) -> String) -> String {
+        let input = |i: &Input| match i {
+            Input::Demo => "the demonstration".to_string(),
+            Input::Subtask(s) => name(*s),
+        };
+        match self {
+            Error::EmptyDemo => {
+                "the demonstration is empty (0 samples); pass an array of shape (T, d) with T >= 1"
+                    .into()
+            }
+            Error::NoDimensions => {
+                "the arrays have 0 dimensions (columns); pass shape (T, d) with d >= 1".into()
+            }
+            Error::NoSubtasks => "no sub-tasks were given; pass at least one sub-task demonstration".into(),
+            Error::DimensionMismatch { subtask, expected, found } => format!(
+                "{} has {found} dimensions (columns) but the demonstration has {expected}; \
+                 record both with the same channels in the same order",
+                name(*subtask)
+            ),
+            Error::SubtaskTooShort { subtask, len, min, metric } => format!(
+                "{} has {len} sample(s) but metric '{metric}' needs at least {min}; \
+                 pass a longer sub-task or another metric",
+                name(*subtask)
+            ),
+            Error::SubtaskTooLong { subtask, len, demo_len } => format!(
+                "{} has {len} samples but the demonstration only {demo_len}; a sub-task must not \
+                 be longer than the demonstration it is searched in",
+                name(*subtask)
+            ),
+            Error::NonFinite { input: which, row, col, value } => format!(
+                "{} contains {value} at row {row}, column {col}; remove or interpolate \
+                 non-finite samples first",
+                input(which)
+            ),
+            Error::Overflow { subtask } => format!(
+                "the similarity with {} overflowed f64 (values too large to square or multiply); \
+                 rescale the data, e.g. to metres",
+                name(*subtask)
+            ),
+            Error::UnknownName { kind, given, valid } => format!(
+                "unknown {kind} '{given}'; valid values are: {}",
+                valid.join(", ")
+            ),
+            Error::ShapeMismatch(msg) => msg.clone(),
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.render(&|i| format!("sub-task {i}")))
+    }
+}
+
+impl std::error::Error for Error {}

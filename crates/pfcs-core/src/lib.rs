@@ -1,0 +1,42 @@
+//! # pfcs-core
+//!
+//! Parameter-free segmentation of a long demonstration into sub-tasks by similarity
+//! correlation (Carvalho, Elkoudi, Hertel, Azadeh: "Parameter-Free Segmentation of Robot
+//! Movements with Cross-Correlation Using Different Similarity Metrics").
+//!
+//! Each sub-task demonstration `Y_i` (`t_i x d`) slides over the demonstration `X`
+//! (`T x d`); every offset gets a similarity ([`Metric`]: CCS, SSE or COS), each sample keeps
+//! per sub-task the best window covering it (the score matrix `Q`, [`score_matrix`]), and
+//! samples are labelled by argmax ([`Mode::Fill`]) or greedy placement with gaps
+//! ([`Mode::Gaps`]).
+//!
+//! Curves are computed by the definition or by an exact FFT overlap-save method
+//! ([`Method`]); both agree to rounding, and results do not depend on the number of rayon
+//! threads. Bad input is an [`Error`], never a panic.
+//!
+//! ```
+//! use ndarray::array;
+//! use pfcs_core::{Metric, Mode, Segmenter};
+//!
+//! let demo = array![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [2.0, 2.0]];
+//! let right = array![[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]];
+//! let up = array![[0.0, 0.0], [0.0, 1.0], [0.0, 2.0]];
+//! let seg = Segmenter { metric: Metric::Cos, mode: Mode::Gaps, ..Default::default() }
+//!     .segment(demo.view(), &[right.view(), up.view()])?;
+//! assert_eq!(seg.labels.to_vec(), vec![0, 0, 0, 1, 1]);
+//! # Ok::<(), pfcs_core::Error>(())
+//! ```
+
+mod assign;
+mod correlate;
+mod error;
+mod metric;
+mod score;
+mod segment;
+
+pub use assign::{fill, gaps, Mode, UNLABELLED};
+pub use correlate::Method;
+pub use error::{Error, Input, Result};
+pub use metric::Metric;
+pub use score::score_matrix;
+pub use segment::{segments, similarity, validate, Segment, Segmentation, Segmenter};

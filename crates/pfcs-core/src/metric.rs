@@ -1,0 +1,216 @@
+//! The similarity metrics and how each one becomes a plain cross-correlation.
+//!
+//! All three metrics are higher-is-better sums over a window, and each is a
+//! cross-correlation `C_n = Σ_m u_m · v_{m+n}` of transformed data plus terms that need no
+//! correlation:
+//!
+//! | metric | `u` (sub-task)  | `v` (demonstration) | `s_n`                                   |
+//! |--------|-----------------|---------------------|-----------------------------------------|
+//! | CCS    | `y`             | `x`                 | `C_n`                                   |
+//! | SSE    | `y - c`         | `x - c`             | `2 C_n - Σ‖u‖² - Σ_{window} ‖v‖²`       |
+//! | COS    | unit tangents of `y` | unit tangents of `x` | `C_n`                             |
+//!
+//! `c` is the mean of the demonstration. SSE is unchanged by a common shift, and subtracting
+//! `c` keeps the three expanded terms of the size of the motion, not of the position, so
+//! that positions near 1e3 with millimetre motion do not cancel catastrophically.
+
+use std::fmt;
+use std::str::FromStr;
+
+use ndarray::{Array2, ArrayView2, Axis};
+
+use crate::error::{Error, Result};
+
+/// A similarity metric `SIM(y_m, x_{m+n})`, summed over a window (SPEC.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Metric {
+    /// Cross-correlation: `y · x`.
+    Ccs,
+    /// Negative sum of squared errors: `-‖y - x‖²`.
+    Sse,
+    /// Cosine of the tangents `y_{m+1} - y_m` and `x_{k+1} - x_k`; 0 where a tangent is zero.
+    /// The paper's best metric, and the default.
+    #[default]
+    Cos,
+}
+
+impl Metric {
+    /// Every metric, in the paper's order.
+    pub const ALL: [Metric; 3] = [Metric::Ccs, Metric::Sse, Metric::Cos];
+    /// The names [`Metric::from_str`] accepts.
+    pub const NAMES: &'static [&'static str] = &["ccs", "sse", "cos"];
+
+    /// The lower-case name ("ccs", "sse", "cos").
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Ccs => "ccs",
+            Metric::Sse => "sse",
+            Metric::Cos => "cos",
+        }
+    }
+
+    /// The fewest samples a sub-task needs: COS needs two for one tangent.
+    pub fn min_len(self) -> usize {
+        match self {
+            Metric::Cos => 2,
+            _ => 1,
+        }
+    }
+
+    /// How many rows the correlated form of an array of `len` samples has (tangents are one
+    /// fewer than samples).
+    pub(crate) fn transformed_len(self, len: usize) -> usize {
+        match self {
+            Metric::Cos => len - 1,
+            _ => len,
+        }
+    }
+}
+
+impl fmt::Display for Metric {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Metric {
+    type Err = Error;
+    /// Parses "ccs", "sse" or "cos" (any case).
+    fn from_str(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "ccs" => Ok(Metric::Ccs),
+            "sse" => Ok(Metric::Sse),
+            "cos" => Ok(Metric::Cos),
+            _ => Err(Error::UnknownName { kind: "metric", given: s.into(), valid: Self::NAMES }),
+        }
+    }
+}
+
+/// Writes the unit tangent `(b - a) / ‖b - a‖` into `out`, or zeros where `b == a`.
+///
+/// Scales by the largest component first, so subnormal and huge differences normalise
+/// without underflow or overflow.
+#[inline]
+pub(crate) fn unit_tangent(a: &[f64], b: &[f64], out: &mut [f64]) {
+    let mut big = 0.0f64;
+    for ((o, &p), &q) in out.iter_mut().zip(a).zip(b) {
+        *o = q - p;
+        big = big.max(o.abs());
+    }
+    if big == 0.0 {
+        return; // out is all zeros already
+    }
+    let mut norm2 = 0.0;
+    for o in out.iter_mut() {
+        *o /= big;
+        norm2 += *o * *o;
+    }
+    let inv = 1.0 / norm2.sqrt();
+    for o in out.iter_mut() {
+        *o *= inv;
+    }
+}
+
+/// The unit tangents of an array's rows, `(len - 1) x d`, row-major.
+pub(crate) fn unit_tangents(x: ArrayView2<f64>) -> Array2<f64> {
+    let (len, d) = x.dim();
+    let rows = len.saturating_sub(1);
+    if rows == 0 || d == 0 {
+        return Array2::zeros((rows, d));
+    }
+    let mut out = vec![0.0; rows * d];
+    let mut a: Vec<f64> = x.row(0).to_vec();
+    let mut b = vec![0.0; d];
+    for (k, tangent) in out.chunks_exact_mut(d).enumerate() {
+        b.iter_mut().zip(x.row(k + 1)).for_each(|(o, &v)| *o = v);
+        unit_tangent(&a, &b, tangent);
+        std::mem::swap(&mut a, &mut b);
+    }
+    Array2::from_shape_vec((rows, d), out).unwrap_or_else(|_| Array2::zeros((rows, d)))
+}
+
+/// A metric rewritten as `s_n = scale · C_n + offset − [energy] Σ_{window} ‖v‖²`.
+pub(crate) struct Correlated {
+    /// The sub-task's transformed rows `u`, `t_u x d`.
+    pub u: Array2<f64>,
+    pub scale: f64,
+    pub offset: f64,
+    /// Whether the windowed energy of `v` is subtracted (SSE).
+    pub energy: bool,
+}
+
+impl Metric {
+    /// The shift applied to the demonstration and sub-tasks before correlating.
+    pub(crate) fn centre(self, x: ArrayView2<f64>) -> Vec<f64> {
+        match self {
+            Metric::Sse => {
+                let t = x.nrows() as f64;
+                // Mean computed as Σ(x/T), which cannot overflow for finite input.
+                x.axis_iter(Axis(1)).map(|col| col.iter().map(|v| v / t).sum()).collect()
+            }
+            _ => vec![0.0; x.ncols()],
+        }
+    }
+
+    /// The sub-task side of the correlated form.
+    pub(crate) fn correlated(self, y: ArrayView2<f64>, centre: &[f64]) -> Correlated {
+        match self {
+            Metric::Ccs => Correlated { u: y.to_owned(), scale: 1.0, offset: 0.0, energy: false },
+            Metric::Cos => {
+                Correlated { u: unit_tangents(y), scale: 1.0, offset: 0.0, energy: false }
+            }
+            Metric::Sse => {
+                let mut u = y.to_owned();
+                for mut row in u.axis_iter_mut(Axis(0)) {
+                    row.iter_mut().zip(centre).for_each(|(v, c)| *v -= c);
+                }
+                let energy: f64 = u.iter().map(|v| v * v).sum();
+                Correlated { u, scale: 2.0, offset: -energy, energy: true }
+            }
+        }
+    }
+
+    /// Writes the demonstration's transformed rows `v[start .. start + len]` column by column
+    /// into `cols` (`d` columns of stride `stride`); used block by block so the transformed
+    /// demonstration is never stored whole.
+    pub(crate) fn fill_columns(
+        self,
+        x: ArrayView2<f64>,
+        centre: &[f64],
+        start: usize,
+        len: usize,
+        cols: &mut [f64],
+        stride: usize,
+    ) {
+        let d = x.ncols();
+        match self {
+            Metric::Ccs | Metric::Sse => {
+                for j in 0..d {
+                    let col = x.column(j);
+                    let dst = &mut cols[j * stride..j * stride + len];
+                    for (k, o) in dst.iter_mut().enumerate() {
+                        *o = col[start + k] - centre[j];
+                    }
+                }
+            }
+            Metric::Cos => {
+                let mut a = vec![0.0; d];
+                let mut b = vec![0.0; d];
+                let mut t = vec![0.0; d];
+                for j in 0..d {
+                    a[j] = x[[start, j]];
+                }
+                for k in 0..len {
+                    for j in 0..d {
+                        b[j] = x[[start + k + 1, j]];
+                    }
+                    unit_tangent(&a, &b, &mut t);
+                    for j in 0..d {
+                        cols[j * stride + k] = t[j];
+                    }
+                    std::mem::swap(&mut a, &mut b);
+                }
+            }
+        }
+    }
+}

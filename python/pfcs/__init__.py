@@ -1,0 +1,19 @@
+"""pfcs: parameter-free segmentation of demonstrations by similarity correlation.
+
+>>> import pfcs
+>>> seg = pfcs.segment(demo, {"reach": reach, "place": place}, metric="cos", mode="gaps")  # doctest: +SKIP
+"""
+
+from ._pfcs import __version__
+from .segment import METHODS, METRICS, MODES, Segment, Segmentation, segment, similarity
+
+__all__ = [
+    "METHODS",
+    "METRICS",
+    "MODES",
+    "Segment",
+    "Segmentation",
+    "__version__",
+    "segment",
+    "similarity",
+]

@@ -1,0 +1,28 @@
+"""Type stubs of the compiled core (crates/pfcs-python)."""
+
+from typing import Optional
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+METRICS: list[str]
+MODES: list[str]
+METHODS: list[str]
+
+def similarity(
+    demo: npt.NDArray[np.float64], subtask: npt.NDArray[np.float64], metric: str, method: str
+) -> npt.NDArray[np.float64]: ...
+def segment(
+    demo: npt.NDArray[np.float64],
+    subtasks: list[npt.NDArray[np.float64]],
+    names: Optional[list[str]],
+    metric: str,
+    mode: str,
+    method: str,
+) -> tuple[
+    npt.NDArray[np.int64],
+    npt.NDArray[np.float64],
+    list[npt.NDArray[np.float64]],
+    list[tuple[int, int, int, float]],
+]: ...
