@@ -1,0 +1,149 @@
+"""The `pfcs` command line: segment recordings, reproduce the paper, run the demo."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+from typing import List, Optional, Sequence
+
+from .segment import METHODS, METRICS, MODES, Segmentation, segment
+
+
+def _subtask_arg(text: str) -> tuple[str, str]:
+    name, sep, path = text.partition("=")
+    if not sep or not name or not path:
+        raise argparse.ArgumentTypeError(f"expected NAME=FILE, got {text!r} (e.g. --subtask cup=cup.txt)")
+    return name, path
+
+
+def _columns_arg(text: str) -> list:
+    return [int(c) if c.lstrip("-").isdigit() else c for c in text.split(",") if c]
+
+
+def _segments_table(seg: Segmentation) -> str:
+    rows = [("label", "name", "start", "stop", "samples", "score")]
+    for s in seg.segments:
+        score = "" if s.label < 0 else f"{s.score:.6g}"
+        rows.append((str(s.label), s.name or "-", str(s.start), str(s.stop), str(s.stop - s.start), score))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    return "\n".join("  ".join(c.rjust(w) if i != 1 else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths))) for r in rows)
+
+
+def _write_result(seg: Segmentation, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".json":
+        out = seg.to_dict()
+        out["labels"] = seg.labels.tolist()
+        path.write_text(json.dumps(out, indent=1))
+    elif path.suffix.lower() == ".csv":
+        with path.open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["label", "name", "start", "stop", "score"])
+            for s in seg.segments:
+                w.writerow([s.label, s.name or "", s.start, s.stop, "" if s.label < 0 else repr(s.score)])
+    else:
+        raise SystemExit(f"pfcs: --out {path}: use a .json or .csv file name")
+
+
+def cmd_segment(args: argparse.Namespace) -> int:
+    from . import io
+    from .preprocess import parse_smoothing
+
+    smooth = parse_smoothing(args.smooth)
+    load = lambda p: smooth(io.load(p, columns=args.columns))
+    demo = load(args.demo)
+    subtasks = {name: load(path) for name, path in args.subtask}
+    seg = segment(demo, subtasks, metric=args.metric, mode=args.mode, method=args.method)
+    print(f"{args.demo}: {len(demo)} samples x {demo.shape[1]} dims, metric {seg.metric}, mode {seg.mode}, smoothing {smooth.spec}")
+    print(_segments_table(seg))
+    if args.out:
+        _write_result(seg, Path(args.out))
+        print(f"wrote {args.out}")
+    if args.plot:
+        from . import plot
+
+        plot.save(plot.trajectory(demo, seg, subtasks=subtasks, title=Path(args.demo).name), args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .experiments import table_setting
+
+    result = table_setting.reproduce(args.data)
+    print(result)
+    if args.json:
+        Path(args.json).write_text(json.dumps(result.to_dict(), indent=1))
+        print(f"wrote {args.json}")
+    if args.figures:
+        for path in table_setting.figures(result, args.figures):
+            print(f"wrote {path}")
+    return 0 if result.matches_paper() else 1
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .experiments import handwriting
+
+    result = handwriting.run(n_words=args.words, seed=args.seed)
+    print(result)
+    if args.figure:
+        path = handwriting.figure(result, args.figure)
+        print(f"wrote {path}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="pfcs",
+        description="Parameter-free segmentation of demonstrations by similarity correlation.",
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    s = sub.add_parser("segment", help="segment a recording into sub-tasks", description=(
+        "Segment DEMO by the given sub-task demonstrations and print the segments. "
+        "Files: .txt (whitespace), .csv, .npy, .npz, .h5 (Fetch recorder)."))
+    s.add_argument("demo", help="the full-task demonstration file")
+    s.add_argument("--subtask", "-s", action="append", type=_subtask_arg, required=True, metavar="NAME=FILE",
+                   help="a sub-task demonstration (repeat for each sub-task)")
+    s.add_argument("--metric", choices=METRICS, default="cos", help="similarity metric (default: cos)")
+    s.add_argument("--mode", choices=MODES, default="fill", help="fill: label every sample; gaps: each sub-task at most once (default: fill)")
+    s.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed; same numbers to rounding (default: auto)")
+    s.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
+    s.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
+    s.add_argument("--out", metavar="FILE", help="write the result to .json (segments and labels) or .csv (segments)")
+    s.add_argument("--plot", metavar="FILE", help="write a trajectory figure (.png or .pdf)")
+    s.set_defaults(func=cmd_segment)
+
+    r = sub.add_parser("reproduce", help="reproduce an experiment of the paper", description=(
+        "Reproduce the paper's Table II on the Fetch table-setting data: CCS, SSE and COS, raw and "
+        "Savitzky-Golay smoothed, gaps assignment, beside the paper's numbers and the fill assignment."))
+    r.add_argument("experiment", choices=["table-setting"])
+    r.add_argument("--data", metavar="DIR", help="the data/table-setting directory (default: $PFCS_DATA_DIR or ../shared/data/table-setting)")
+    r.add_argument("--figures", metavar="DIR", help="also write the paper's figures into DIR")
+    r.add_argument("--json", metavar="FILE", help="write all numbers as JSON")
+    r.set_defaults(func=cmd_reproduce)
+
+    d = sub.add_parser("demo", help="the handwriting experiment on LASA shapes (ships with the package)", description=(
+        "The paper's handwriting experiment rebuilt on real human handwriting (LASA): words of several "
+        "shapes drawn in one stroke, segmented with separately drawn shapes; Table-I-style accuracy."))
+    d.add_argument("--words", type=int, default=50, help="number of words (default: 50)")
+    d.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    d.add_argument("--figure", metavar="FILE", default="pfcs-demo.png", help="figure path (default: pfcs-demo.png; '' for none)")
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, TypeError, FileNotFoundError, ImportError) as e:
+        print(f"pfcs: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

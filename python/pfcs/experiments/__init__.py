@@ -1,0 +1,1 @@
+"""The paper's experiments, runnable end to end (`pfcs reproduce`, `pfcs demo`)."""

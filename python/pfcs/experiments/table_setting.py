@@ -1,0 +1,103 @@
+"""The paper's Table II: the Fetch table-setting task, every metric, raw and smoothed.
+
+Full task 1730997119 with its published ground truth, the representatives the data README
+names, Savitzky-Golay smoothing (window 301, order 2) for the smoothed rows. The paper's
+numbers come from the gaps assignment (its Algorithm 1); the authors' public code labels by
+argmax (fill), which is reported beside them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, Optional, Tuple
+
+import numpy as np
+
+from .. import evaluate, io, preprocess
+from ..segment import Segmentation, segment
+
+TASK = "fetch_recorded_demo_1730997119"
+METRICS = ("ccs", "sse", "cos")
+SMOOTHING = ("raw", "smoothed")
+SAVGOL = dict(window=301, order=2)
+
+#: Table II of the paper, in percent: (smoothing, metric) -> plate, napkin, cup, fork, spoon, overall.
+PAPER_TABLE_II: Dict[Tuple[str, str], Tuple[float, ...]] = {
+    ("raw", "ccs"): (0.00, 89.15, 0.00, 72.20, 0.00, 34.34),
+    ("raw", "sse"): (89.51, 26.33, 79.50, 83.81, 0.00, 53.28),
+    ("raw", "cos"): (71.82, 100.00, 0.00, 94.82, 95.63, 74.49),
+    ("smoothed", "ccs"): (0.00, 87.79, 0.00, 71.01, 0.00, 33.80),
+    ("smoothed", "sse"): (89.51, 26.94, 79.57, 83.87, 0.00, 53.43),
+    ("smoothed", "cos"): (72.62, 96.25, 95.05, 94.52, 95.33, 91.80),
+}
+
+
+def percentages(report: evaluate.Report) -> Tuple[float, ...]:
+    """A report as the paper prints it: per-class then overall, in percent, two decimals."""
+    values = [report.per_class[n] for n in report.names] + [report.overall]
+    return tuple(round(100 * v, 2) for v in values)
+
+
+@dataclass(frozen=True)
+class TableSettingResult:
+    """Accuracy per (smoothing, metric, mode), with the segmentations that produced it."""
+
+    classes: Tuple[str, ...]
+    reports: Dict[Tuple[str, str, str], evaluate.Report]
+    segmentations: Dict[Tuple[str, str, str], Segmentation]
+    demos: Dict[str, np.ndarray]
+    templates: Dict[str, Dict[str, np.ndarray]]
+    truth: np.ndarray
+
+    def matches_paper(self) -> bool:
+        """Whether the gaps rows equal the paper's Table II to every printed digit."""
+        return all(percentages(self.reports[s, m, "gaps"]) == PAPER_TABLE_II[s, m] for s, m in PAPER_TABLE_II)
+
+    def __str__(self) -> str:
+        head = ["data", "metric", *self.classes, "overall", "", "paper overall", "fill overall"]
+        rows = []
+        for s in SMOOTHING:
+            for m in METRICS:
+                ours = percentages(self.reports[s, m, "gaps"])
+                paper = PAPER_TABLE_II[s, m]
+                same = "=" if ours == paper else "differs"
+                fill = percentages(self.reports[s, m, "fill"])[-1]
+                rows.append([s, m.upper(), *(f"{v:.2f}" for v in ours), same, f"{paper[-1]:.2f}", f"{fill:.2f}"])
+        widths = [max(len(str(r[i])) for r in [head, *rows]) for i in range(len(head))]
+        line = lambda r: "  ".join(str(c).rjust(w) if i > 1 else str(c).ljust(w) for i, (c, w) in enumerate(zip(r, widths)))
+        verdict = "matches the paper's Table II to every digit" if self.matches_paper() else "DIFFERS from the paper's Table II"
+        return "\n".join(
+            [
+                f"Table II, table setting (full task {TASK[-10:]}), gaps assignment (Algorithm 1), accuracy %:",
+                line(head),
+                *(line(r) for r in rows),
+                f"-> {verdict}.",
+                "   'fill overall' is the argmax labelling of the authors' public code, for comparison.",
+            ]
+        )
+
+    def to_dict(self) -> dict:
+        return {
+            f"{s}/{m}/{mode}": {"percent": percentages(r), **r.to_dict()}
+            for (s, m, mode), r in self.reports.items()
+        }
+
+
+def reproduce(data_dir: Optional[str] = None) -> TableSettingResult:
+    """Run CCS, SSE and COS, raw and smoothed, gaps and fill, on the labelled full task."""
+    data = io.load_table_setting(data_dir)
+    truth_info = data.ground_truth[TASK]
+    truth = truth_info.labels(data.classes)
+    raw_templates = {c: data.subtasks[data.representatives[c]] for c in data.classes}
+    demos = {"raw": data.full_tasks[TASK]}
+    templates = {"raw": raw_templates}
+    demos["smoothed"] = preprocess.savgol(demos["raw"], **SAVGOL)
+    templates["smoothed"] = {c: preprocess.savgol(y, **SAVGOL) for c, y in raw_templates.items()}
+    reports, segmentations = {}, {}
+    for s in SMOOTHING:
+        for m in METRICS:
+            for mode in ("gaps", "fill"):
+                seg = segment(demos[s], templates[s], metric=m, mode=mode)
+                segmentations[s, m, mode] = seg
+                reports[s, m, mode] = evaluate.accuracy(seg.labels, truth, data.classes)
+    return TableSettingResult(tuple(data.classes), reports, segmentations, demos, templates, truth)
