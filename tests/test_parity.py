@@ -58,6 +58,14 @@ LAYOUTS = ("C", "F", "strided", "negative", "list")
 DTYPES = ("float64", "float32", "int64", "int32")
 KINDS = ("walk", "normal", "offset", "flat")
 
+#: multiply every property test's example count (e.g. PFCS_EXAMPLES_SCALE=20 for a long hunt)
+EXAMPLES_SCALE = float(os.environ.get("PFCS_EXAMPLES_SCALE", "1"))
+
+
+def examples(n):
+    return max(1, int(n * EXAMPLES_SCALE))
+
+
 SETTINGS = dict(
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
@@ -317,7 +325,7 @@ def note_case(case):
 
 
 # ======================================================================== properties
-@settings(max_examples=100, **SETTINGS)
+@settings(max_examples=examples(150), **SETTINGS)
 @given(case=cases(max_T=200))
 def test_segment_matches_reference(case):
     """Curves, Q, labels (fill and gaps) and segments for every method, dtype and layout."""
@@ -329,7 +337,7 @@ def test_segment_matches_reference(case):
             check_segmentation(seg, case, ref, mode, method)
 
 
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=examples(60), **SETTINGS)
 @given(case=cases(max_T=200))
 def test_similarity_matches_reference(case):
     note_case(case)
@@ -342,7 +350,7 @@ def test_similarity_matches_reference(case):
             assert_curve(got, want, tol, f"similarity {case.metric}/{method}")
 
 
-@settings(max_examples=40, **SETTINGS)
+@settings(max_examples=examples(40), **SETTINGS)
 @given(case=cases(dtypes=("float32", "int64", "int32"), layouts=("C",)))
 def test_narrow_dtypes_equal_float64_cast_bitwise(case):
     """float32/int input gives exactly the result of its float64 cast."""
@@ -363,7 +371,7 @@ def test_narrow_dtypes_equal_float64_cast_bitwise(case):
             assert all(x.tobytes() == y.tobytes() for x, y in zip(a.curves, b.curves))
 
 
-@settings(max_examples=30, **SETTINGS)
+@settings(max_examples=examples(30), **SETTINGS)
 @given(case=cases(dtypes=("float64",)))
 def test_segment_curves_are_similarity_curves(case):
     """segment(...).curves[i] is similarity(demo, Y_i): bitwise for the direct method (each

@@ -1,1 +1,5 @@
-"""The paper's experiments, runnable end to end (`pfcs reproduce`, `pfcs demo`)."""
+"""Experiments from the paper, rebuilt on data pfcs can load.
+
+* :mod:`pfcs.experiments.handwriting` -- the paper's handwriting experiment (Table I) on
+  "words" chained from the LASA handwriting shapes.
+"""
