@@ -22,18 +22,60 @@ pub enum Error {
     /// The list of sub-tasks is empty.
     NoSubtasks,
     /// A sub-task has a different number of dimensions (columns) than the demonstration.
-    DimensionMismatch { subtask: usize, expected: usize, found: usize },
+    DimensionMismatch {
+        /// The sub-task's index.
+        subtask: usize,
+        /// The demonstration's number of dimensions.
+        expected: usize,
+        /// The sub-task's number of dimensions.
+        found: usize,
+    },
     /// A sub-task has fewer samples than the metric needs (COS needs two for one tangent).
-    SubtaskTooShort { subtask: usize, len: usize, min: usize, metric: &'static str },
+    SubtaskTooShort {
+        /// The sub-task's index.
+        subtask: usize,
+        /// Its number of samples.
+        len: usize,
+        /// The fewest samples the metric needs.
+        min: usize,
+        /// The metric's name.
+        metric: &'static str,
+    },
     /// A sub-task is longer than the demonstration, so it fits at no offset.
-    SubtaskTooLong { subtask: usize, len: usize, demo_len: usize },
+    SubtaskTooLong {
+        /// The sub-task's index.
+        subtask: usize,
+        /// Its number of samples.
+        len: usize,
+        /// The demonstration's number of samples.
+        demo_len: usize,
+    },
     /// An input holds NaN or an infinity.
-    NonFinite { input: Input, row: usize, col: usize, value: f64 },
+    NonFinite {
+        /// The array holding it.
+        input: Input,
+        /// The first such sample's row.
+        row: usize,
+        /// Its column.
+        col: usize,
+        /// The value found (NaN or ±inf).
+        value: f64,
+    },
     /// The similarity overflowed (values so large that their squares or products are not
     /// representable in `f64`).
-    Overflow { subtask: usize },
+    Overflow {
+        /// The sub-task whose curve overflowed.
+        subtask: usize,
+    },
     /// A metric, mode or method name that does not exist.
-    UnknownName { kind: &'static str, given: String, valid: &'static [&'static str] },
+    UnknownName {
+        /// "metric", "mode" or "method".
+        kind: &'static str,
+        /// The name that was given.
+        given: String,
+        /// The names that exist.
+        valid: &'static [&'static str],
+    },
     /// Arrays handed to a lower-level function (score matrix, assignment) disagree in size.
     ShapeMismatch(String),
 }

@@ -27,6 +27,8 @@
 //! # Ok::<(), pfcs_core::Error>(())
 //! ```
 
+#![warn(missing_docs)]
+
 mod assign;
 mod correlate;
 mod error;

@@ -12,8 +12,11 @@ use crate::score::score_matrix;
 /// ones; `method` picks how curves are computed and changes nothing but rounding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct Segmenter {
+    /// The similarity metric (default COS).
     pub metric: Metric,
+    /// The assignment (default fill).
     pub mode: Mode,
+    /// How curves are computed (default Auto).
     pub method: Method,
 }
 
@@ -22,6 +25,7 @@ pub struct Segmenter {
 pub struct Segment {
     /// The sub-task, or `None` for unlabelled samples.
     pub label: Option<usize>,
+    /// The first sample.
     pub start: usize,
     /// Exclusive.
     pub stop: usize,
