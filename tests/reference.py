@@ -313,6 +313,9 @@ def ref_margin_gaps(Q, lengths, curves) -> np.ndarray:
     """
     Q = np.array(Q, dtype=np.float64, copy=True)
     T, M = Q.shape
+    # Duplicates are judged on the original columns: columns that merely coincide once rows
+    # are retired come from different templates and may round differently.
+    duplicate = [[np.array_equal(Q[:, a], Q[:, b]) for b in range(M)] for a in range(M)]
     Z = np.full(T, -1, dtype=np.int64)
     margins = []
     while Q.max() > -np.inf:
@@ -321,7 +324,7 @@ def ref_margin_gaps(Q, lengths, curves) -> np.ndarray:
         g = col_max[i]
         m_col = np.inf
         for c in range(M):
-            if c == i or col_max[c] == -np.inf or np.array_equal(Q[:, c], Q[:, i]):
+            if c == i or col_max[c] == -np.inf or duplicate[c][i]:
                 continue
             m_col = min(m_col, g - col_max[c])
         margins.append(m_col)
