@@ -73,3 +73,18 @@ def test_reproduce_table_setting_matches_the_paper_to_the_digit(capsys):
     assert table_setting.percentages(result.reports["smoothed", "cos", "fill"])[-1] == 76.74
     assert cli.main(["reproduce", "table-setting"]) == 0
     assert "matches the paper's Table II to every digit" in capsys.readouterr().out
+
+
+@pytest.mark.requires_shared
+def test_reproduce_writes_the_figures_and_json(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "figs"
+    assert cli.main(["reproduce", "table-setting", "--figures", str(out), "--json", str(tmp_path / "t.json")]) == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(f"{n}.{s}" for n in ("timeline", "curves", "cos-raw", "cos-smoothed") for s in ("png", "pdf"))
+    for p in out.iterdir():
+        head = p.read_bytes()[:8]
+        assert head.startswith(b"\x89PNG") or head.startswith(b"%PDF"), p
+        assert p.stat().st_size > 10_000, p
+    numbers = json.loads((tmp_path / "t.json").read_text())
+    assert numbers["smoothed/cos/gaps"]["percent"] == [72.62, 96.25, 95.05, 94.52, 95.33, 91.8]

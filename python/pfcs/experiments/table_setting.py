@@ -101,3 +101,35 @@ def reproduce(data_dir: Optional[str] = None) -> TableSettingResult:
                 segmentations[s, m, mode] = seg
                 reports[s, m, mode] = evaluate.accuracy(seg.labels, truth, data.classes)
     return TableSettingResult(tuple(data.classes), reports, segmentations, demos, templates, truth)
+
+
+def figures(result: TableSettingResult, out_dir) -> list:
+    """The paper's Fig. 4 and Fig. 5 for this run, as PNG and PDF files in `out_dir`.
+
+    - ``timeline.*``: x, y, z over time with the smoothed-COS segments and the ground truth;
+    - ``cos-raw.*``, ``cos-smoothed.*``: the COS segmentation of the full task, the
+      representative sub-tasks drawn above it (Fig. 5);
+    - ``curves.*``: the smoothed-COS similarity curves and Q.
+    """
+    from pathlib import Path
+
+    from .. import plot
+
+    out = Path(out_dir)
+    truth_starts = io.TABLE_SETTING_GROUND_TRUTH[TASK].starts
+    made = []
+    best = result.segmentations["smoothed", "cos", "gaps"]
+    figs = {
+        "timeline": plot.timeline(result.demos["smoothed"], best, truth_labels=result.truth, names=result.classes,
+                                  title="Smoothed COS (gaps) against the ground truth"),
+        "curves": plot.curves(best, title="Smoothed COS: similarity curves and Q"),
+    }
+    for s in SMOOTHING:
+        figs[f"cos-{s}"] = plot.trajectory(
+            result.demos[s], result.segmentations[s, "cos", "gaps"], subtasks=result.templates[s],
+            truth=list(truth_starts), title=f"COS segmentation, {s} data (gaps)",
+        )
+    for name, fig in figs.items():
+        for suffix in (".png", ".pdf"):
+            made.append(plot.save(fig, out / f"{name}{suffix}"))
+    return made
