@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Optional, Union
@@ -129,6 +130,25 @@ def _subtask_arrays(subtasks: Subtasks) -> tuple[tuple[str, ...], list[np.ndarra
     return tuple(str(i) for i in range(len(arrays))), arrays, False
 
 
+def _physical_memory() -> Optional[int]:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):  # not on every platform
+        return None
+
+
+def _check_memory(T: int, lengths: list[int]) -> None:
+    """Fail fast, before allocating, when the scores and curves cannot fit in memory."""
+    need = 8 * (T * len(lengths) + sum(T - min(t, T) + 1 for t in lengths))
+    have = _physical_memory()
+    if have is not None and need > have:
+        raise MemoryError(
+            f"segmenting {T} samples by {len(lengths)} sub-tasks needs {need / 2**30:.1f} GiB for the "
+            f"scores (T x M float64) and curves, more than this machine's {have / 2**30:.1f} GiB; "
+            "split the demonstration into pieces or segment fewer sub-tasks at once"
+        )
+
+
 def _choice(value: str, valid: tuple[str, ...], what: str) -> str:
     if not isinstance(value, str) or value.lower() not in valid:
         raise ValueError(f"unknown {what} {value!r}; valid values are: {', '.join(valid)}")
@@ -178,6 +198,7 @@ def segment(
     method = _choice(method, METHODS, "method")
     x = as_matrix(demo, "the demonstration")
     names, ys, named = _subtask_arrays(subtasks)
+    _check_memory(x.shape[0], [y.shape[0] for y in ys])
     labels, scores, curves, runs = _pfcs.segment(x, ys, list(names) if named else None, metric, mode, method)
     segments = tuple(
         Segment(label, names[label] if label >= 0 else None, start, stop, score)

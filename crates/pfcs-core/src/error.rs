@@ -76,6 +76,11 @@ pub enum Error {
         /// The names that exist.
         valid: &'static [&'static str],
     },
+    /// The result would not fit in the address space (`T x M` scores plus the curves).
+    TooLarge {
+        /// The bytes the score matrix and curves would need (saturated at `u128::MAX`).
+        bytes: u128,
+    },
     /// Arrays handed to a lower-level function (score matrix, assignment) disagree in size.
     ShapeMismatch(String),
 }
@@ -128,6 +133,11 @@ impl Error {
             Error::UnknownName { kind, given, valid } => format!(
                 "unknown {kind} '{given}'; valid values are: {}",
                 valid.join(", ")
+            ),
+            Error::TooLarge { bytes } => format!(
+                "the result needs {} bytes (scores T x M plus the curves, float64), more than \
+                 this machine can address; split the demonstration or segment fewer sub-tasks at once",
+                bytes
             ),
             Error::ShapeMismatch(msg) => msg.clone(),
         }

@@ -41,4 +41,4 @@ pub use correlate::Method;
 pub use error::{Error, Input, Result};
 pub use metric::Metric;
 pub use score::score_matrix;
-pub use segment::{segments, similarity, validate, Segment, Segmentation, Segmenter};
+pub use segment::{result_bytes, segments, similarity, validate, Segment, Segmentation, Segmenter};

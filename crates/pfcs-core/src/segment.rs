@@ -142,11 +142,22 @@ pub fn validate(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f6
             return Err(Error::SubtaskTooLong { subtask: i, len, demo_len: t });
         }
     }
+    let bytes = result_bytes(t, subtasks);
+    if bytes > isize::MAX as u128 {
+        return Err(Error::TooLarge { bytes });
+    }
     finite(demo, Input::Demo)?;
     for (i, y) in subtasks.iter().enumerate() {
         finite(*y, Input::Subtask(i))?;
     }
     Ok(())
+}
+
+/// The bytes of the score matrix and the curves of a segmentation.
+pub fn result_bytes(demo_len: usize, subtasks: &[ArrayView2<f64>]) -> u128 {
+    let (t, m) = (demo_len as u128, subtasks.len() as u128);
+    let curves: u128 = subtasks.iter().map(|y| t + 1 - (y.nrows() as u128).min(t)).sum();
+    8 * (t * m + curves)
 }
 
 fn finite(a: ArrayView2<f64>, input: Input) -> Result<()> {

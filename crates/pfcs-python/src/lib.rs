@@ -2,17 +2,22 @@
 //! else lives here; argument coercion is in `python/pfcs`, computation in pfcs-core.
 
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 
 use pfcs_core::{Method, Metric, Mode, Segmenter};
 
-/// A pfcs-core error as a `ValueError`, naming sub-tasks as the caller did.
+/// A pfcs-core error as a `ValueError` (`MemoryError` for a result too large), naming
+/// sub-tasks as the caller did.
 fn value_error(e: pfcs_core::Error, names: Option<&[String]>) -> PyErr {
-    PyValueError::new_err(e.render(&|i| match names.and_then(|n| n.get(i)) {
+    let msg = e.render(&|i| match names.and_then(|n| n.get(i)) {
         Some(name) => format!("sub-task '{name}'"),
         None => format!("sub-task {i}"),
-    }))
+    });
+    match e {
+        pfcs_core::Error::TooLarge { .. } => PyMemoryError::new_err(msg),
+        _ => PyValueError::new_err(msg),
+    }
 }
 
 fn parse<T: std::str::FromStr<Err = pfcs_core::Error>>(s: &str) -> PyResult<T> {
