@@ -101,39 +101,8 @@ def test_methods_agree():
         np.testing.assert_allclose(d, f, rtol=1e-10, atol=1e-9 * np.abs(d).max())
 
 
-@pytest.mark.parametrize(
-    "call, exc, words",
-    [
-        (lambda: pfcs.segment(np.zeros((0, 3)), [np.zeros((2, 3))]), ValueError, ["empty", "T >= 1"]),
-        (lambda: pfcs.segment(np.zeros((5, 0)), [np.zeros((2, 0))]), ValueError, ["0 dimensions"]),
-        (lambda: pfcs.segment(np.zeros((2, 3, 4)), [np.zeros((2, 3))]), ValueError, ["1-D", "2-D", "(2, 3, 4)"]),
-        (lambda: pfcs.segment(5.0, [np.zeros((2, 3))]), ValueError, ["shape ()"]),
-        (lambda: pfcs.segment(X, []), ValueError, ["no sub-tasks"]),
-        (lambda: pfcs.segment(X, {"cup": np.zeros((5, 2))}), ValueError, ["'cup'", "2 dimensions", "has 3"]),
-        (lambda: pfcs.segment(X, [X[:5], np.zeros((5, 2))]), ValueError, ["sub-task 1", "2 dimensions"]),
-        (lambda: pfcs.segment(X, {"long": walk(301, 3)}), ValueError, ["'long'", "301", "300"]),
-        (lambda: pfcs.segment(X, {"one": X[:1]}, metric="cos"), ValueError, ["'one'", "at least 2", "cos"]),
-        (lambda: pfcs.segment(X, {"none": X[:0]}, metric="sse"), ValueError, ["'none'", "at least 1"]),
-        (lambda: pfcs.segment(np.where(np.arange(300)[:, None] == 7, np.nan, X), [X[:5]]), ValueError, ["NaN", "row 7"]),
-        (lambda: pfcs.segment(X, {"s": np.r_[X[:5], [[np.inf, 0, 0]]]}), ValueError, ["'s'", "inf", "row 5"]),
-        (lambda: pfcs.segment(X, [X[:5]], metric="dtw"), ValueError, ["metric", "'dtw'", "ccs", "sse", "cos"]),
-        (lambda: pfcs.segment(X, [X[:5]], mode="greedy"), ValueError, ["mode", "fill", "gaps"]),
-        (lambda: pfcs.segment(X, [X[:5]], method="gpu"), ValueError, ["method", "auto", "direct", "fft"]),
-        (lambda: pfcs.segment(X.astype(complex), [X[:5]]), TypeError, ["complex"]),
-        (lambda: pfcs.segment(X.astype(object), [X[:5]]), TypeError, ["numeric", "object"]),
-        (lambda: pfcs.segment(np.array(["a", "b"]), [X[:5]]), TypeError, ["numeric"]),
-        (lambda: pfcs.segment([[1.0, 2.0], [3.0]], [X[:5]]), ValueError, ["rectangular"]),
-        (lambda: pfcs.segment(X, X[:5]), TypeError, ["sequence", "mapping"]),
-        (lambda: pfcs.segment(X, {1: X[:5], "1": X[:6]}), ValueError, ["unique"]),
-        (lambda: pfcs.segment(np.full((10, 3), 1e200), [np.full((3, 3), -1e200)], metric="sse"), ValueError, ["overflow", "rescale"]),
-    ],
-)
-def test_bad_input_raises_a_clear_error(call, exc, words):
-    with pytest.raises(exc) as info:
-        call()
-    msg = str(info.value)
-    for w in words:
-        assert w in msg, f"{w!r} not in {msg!r}"
+# The bad-input table (shapes, values, types, options) moved to tests/test_robustness.py,
+# which holds every bad-input class of issue 5 for the API, pfcs.io and the CLI.
 
 
 def test_the_gil_is_released_while_computing():

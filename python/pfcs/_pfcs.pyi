@@ -11,7 +11,11 @@ MODES: list[str]
 METHODS: list[str]
 
 def similarity(
-    demo: npt.NDArray[np.float64], subtask: npt.NDArray[np.float64], metric: str, method: str
+    demo: npt.NDArray[np.float64],
+    subtask: npt.NDArray[np.float64],
+    metric: str,
+    method: str,
+    memory_limit: Optional[int] = None,
 ) -> npt.NDArray[np.float64]: ...
 def segment(
     demo: npt.NDArray[np.float64],
@@ -20,9 +24,10 @@ def segment(
     metric: str,
     mode: str,
     method: str,
+    memory_limit: Optional[int] = None,
 ) -> tuple[
     npt.NDArray[np.int64],
-    npt.NDArray[np.float64],
     list[npt.NDArray[np.float64]],
     list[tuple[int, int, int, float]],
 ]: ...
+def score_matrix(curves: list[npt.NDArray[np.float64]], demo_len: int) -> npt.NDArray[np.float64]: ...

@@ -9,6 +9,8 @@ import sys
 from pathlib import Path
 from typing import List, Optional, Sequence
 
+import numpy as np
+
 from .segment import METHODS, METRICS, MODES, Segmentation, segment
 
 
@@ -53,8 +55,25 @@ def cmd_segment(args: argparse.Namespace) -> int:
     from .preprocess import parse_smoothing
 
     smooth = parse_smoothing(args.smooth)
-    load = lambda p: smooth(io.load(p, columns=args.columns))
+
+    def load(path: str):
+        data = io.load(path, columns=args.columns)
+        bad = np.argwhere(~np.isfinite(data))
+        if bad.size:
+            row, col = bad[0]
+            raise ValueError(
+                f"{path}: {len(bad)} non-finite value(s) (NaN or inf), the first {data[row, col]} at row {row}, "
+                f"column {col}; remove or interpolate them first"
+            )
+        return data if smooth.kind == "none" else smooth(data)
+
     demo = load(args.demo)
+    names = [name for name, _ in args.subtask]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(
+            f"duplicate sub-task name(s) {', '.join(map(repr, twice))}; give each --subtask a distinct NAME"
+        )
     subtasks = {name: load(path) for name, path in args.subtask}
     seg = segment(demo, subtasks, metric=args.metric, mode=args.mode, method=args.method)
     print(f"{args.demo}: {len(demo)} samples x {demo.shape[1]} dims, metric {seg.metric}, mode {seg.mode}, smoothing {smooth.spec}")

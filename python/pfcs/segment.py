@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -45,7 +46,8 @@ class Segmentation:
         Per sample the index of its sub-task into ``names``, or -1 where unlabelled.
     scores : ndarray of float64, shape (T, M)
         The score matrix Q: per sample and sub-task, the similarity of the best window of
-        that sub-task covering the sample.
+        that sub-task covering the sample. Computed from the curves on first access (it is
+        as large as the curves), then cached.
     curves : tuple of ndarray of float64
         Per sub-task the similarity curve s, of length ``T - t_i + 1``.
     names : tuple of str
@@ -57,13 +59,16 @@ class Segmentation:
     """
 
     labels: np.ndarray
-    scores: np.ndarray
     curves: tuple[np.ndarray, ...]
     names: tuple[str, ...]
     segments: tuple[Segment, ...]
     metric: str
     mode: str
     method: str
+
+    @functools.cached_property
+    def scores(self) -> np.ndarray:
+        return _pfcs.score_matrix(list(self.curves), len(self.labels))
 
     def __repr__(self) -> str:
         runs = ", ".join(
@@ -94,6 +99,11 @@ def as_matrix(data: ArrayLike, what: str) -> np.ndarray:
     A 1-D array is one dimension. Integers, booleans and float32 are converted exactly;
     complex, object and string data are refused rather than silently truncated.
     """
+    if isinstance(data, np.ma.MaskedArray) and np.ma.is_masked(data):
+        raise TypeError(
+            f"{what} is a masked array with masked samples; pfcs does not skip samples, so fill "
+            "them (x.filled(...)) or interpolate them first"
+        )
     try:
         arr = np.asarray(data)
     except ValueError as e:  # ragged nested lists
@@ -131,22 +141,11 @@ def _subtask_arrays(subtasks: Subtasks) -> tuple[tuple[str, ...], list[np.ndarra
 
 
 def _physical_memory() -> Optional[int]:
+    """The machine's memory in bytes: the most a result may need (None where unknown)."""
     try:
         return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (AttributeError, ValueError, OSError):  # not on every platform
         return None
-
-
-def _check_memory(T: int, lengths: list[int]) -> None:
-    """Fail fast, before allocating, when the scores and curves cannot fit in memory."""
-    need = 8 * (T * len(lengths) + sum(T - min(t, T) + 1 for t in lengths))
-    have = _physical_memory()
-    if have is not None and need > have:
-        raise MemoryError(
-            f"segmenting {T} samples by {len(lengths)} sub-tasks needs {need / 2**30:.1f} GiB for the "
-            f"scores (T x M float64) and curves, more than this machine's {have / 2**30:.1f} GiB; "
-            "split the demonstration into pieces or segment fewer sub-tasks at once"
-        )
 
 
 def _choice(value: str, valid: tuple[str, ...], what: str) -> str:
@@ -198,13 +197,14 @@ def segment(
     method = _choice(method, METHODS, "method")
     x = as_matrix(demo, "the demonstration")
     names, ys, named = _subtask_arrays(subtasks)
-    _check_memory(x.shape[0], [y.shape[0] for y in ys])
-    labels, scores, curves, runs = _pfcs.segment(x, ys, list(names) if named else None, metric, mode, method)
+    labels, curves, runs = _pfcs.segment(
+        x, ys, list(names) if named else None, metric, mode, method, _physical_memory()
+    )
     segments = tuple(
         Segment(label, names[label] if label >= 0 else None, start, stop, score)
         for label, start, stop, score in runs
     )
-    return Segmentation(labels, scores, tuple(curves), names, segments, metric, mode, method)
+    return Segmentation(labels, tuple(curves), names, segments, metric, mode, method)
 
 
 def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method: str = "auto") -> np.ndarray:
@@ -221,4 +221,5 @@ def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method
     """
     metric = _choice(metric, METRICS, "metric")
     method = _choice(method, METHODS, "method")
-    return _pfcs.similarity(as_matrix(demo, "the demonstration"), as_matrix(template, "the sub-task"), metric, method)
+    x, y = as_matrix(demo, "the demonstration"), as_matrix(template, "the sub-task")
+    return _pfcs.similarity(x, y, metric, method, _physical_memory())

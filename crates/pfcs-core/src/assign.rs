@@ -8,6 +8,7 @@ use ndarray::{Array1, ArrayView2, Axis};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::score::{check_curves, covering_max};
 
 /// The label of a sample no sub-task was assigned to.
 pub const UNLABELLED: i64 = -1;
@@ -146,6 +147,98 @@ fn best_free_row(q: ArrayView2<f64>, c: usize, z: &[i64]) -> Option<(f64, usize)
     best
 }
 
+/// Rows per parallel chunk of [`fill_curves`].
+const ROWS: usize = 4096;
+
+/// [`fill`] of `score_matrix(curves, demo_len)`, without storing `Q`: rows are scored and
+/// labelled chunk by chunk.
+pub fn fill_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
+    check_curves(curves, demo_len)?;
+    let mut z = Array1::from_elem(demo_len, UNLABELLED);
+    z.axis_chunks_iter_mut(Axis(0), ROWS).into_par_iter().enumerate().for_each(|(c, mut out)| {
+        let first = c * ROWS;
+        let mut q = ndarray::Array2::zeros((out.len(), curves.len()));
+        for (curve, col) in curves.iter().zip(q.axis_iter_mut(Axis(1))) {
+            covering_max(curve, demo_len - curve.len() + 1, first, col);
+        }
+        out.assign(&fill(q.view()));
+    });
+    Ok(z)
+}
+
+/// [`gaps`] of `score_matrix(curves, demo_len)`, without storing `Q`.
+///
+/// A column's best free row is found from its curve: among windows covering a free sample,
+/// the best one, and the first free sample it covers (`next_free`), ties to the earliest.
+pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
+    check_curves(curves, demo_len)?;
+    let t = demo_len;
+    let m = curves.len();
+    let width: Vec<usize> = curves.iter().map(|c| t - c.len() + 1).collect();
+    let mut z = vec![UNLABELLED; t];
+    // next_free[k]: the first unlabelled sample at or after k (t if none).
+    let mut next_free: Vec<usize> = (0..=t).collect();
+    let mut best: Vec<Option<(f64, usize)>> =
+        (0..m).into_par_iter().map(|i| best_free_window(curves[i], width[i], &next_free)).collect();
+    loop {
+        let mut pick: Option<(usize, f64, usize)> = None;
+        for (i, b) in best.iter().enumerate() {
+            if let Some((v, j)) = *b {
+                if v > f64::NEG_INFINITY && pick.is_none_or(|(_, pv, _)| v > pv) {
+                    pick = Some((i, v, j));
+                }
+            }
+        }
+        let Some((i, _, j)) = pick else { break };
+        let mut k = 0;
+        while j + k < t && k < width[i] && z[j + k] == UNLABELLED {
+            z[j + k] = i as i64;
+            k += 1;
+        }
+        for r in (0..j + k).rev() {
+            let nf = if z[r] == UNLABELLED { r } else { next_free[r + 1] };
+            if r < j && nf == next_free[r] {
+                break;
+            }
+            next_free[r] = nf;
+        }
+        best[i] = None;
+        let taken = j..j + k;
+        let stale: Vec<usize> =
+            (0..m).filter(|&c| best[c].is_some_and(|(_, r)| taken.contains(&r))).collect();
+        let fresh: Vec<_> =
+            stale.par_iter().map(|&c| best_free_window(curves[c], width[c], &next_free)).collect();
+        for (c, b) in stale.into_iter().zip(fresh) {
+            best[c] = b;
+        }
+    }
+    Ok(Array1::from(z))
+}
+
+/// The best value of a window covering a free sample, with the first free sample such a
+/// window covers (the earliest on ties); `None` when every window is fully taken.
+fn best_free_window(curve: &[f64], width: usize, next_free: &[usize]) -> Option<(f64, usize)> {
+    let better = |a: Option<(f64, usize)>, b: Option<(f64, usize)>| match (a, b) {
+        (Some((va, ra)), Some((vb, rb))) => Some(if vb > va || (vb == va && rb < ra) { (vb, rb) } else { (va, ra) }),
+        (x, None) | (None, x) => x,
+    };
+    curve
+        .par_chunks(ROWS)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let mut b = None;
+            for (q, &v) in chunk.iter().enumerate() {
+                let n = c * ROWS + q;
+                let nf = next_free[n];
+                if nf < n + width && !v.is_nan() {
+                    b = better(b, Some((v, nf)));
+                }
+            }
+            b
+        })
+        .reduce(|| None, better)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -203,6 +296,31 @@ mod tests {
         // Sub-task 0 wins rows 2..4; sub-task 1's best free row is 1, its run stops at row 2.
         let q = array![[0.0, 1.0], [0.0, 3.0], [9.0, 0.0], [9.0, 0.0]];
         assert_eq!(gaps(q.view(), &[2, 3]).unwrap().to_vec(), vec![-1, 1, 0, 0]);
+    }
+
+    #[test]
+    fn curve_versions_equal_the_q_versions() {
+        let mut s = 5u64;
+        for trial in 0..600 {
+            let t = 1 + trial % 29;
+            let m = 1 + trial % 4;
+            let curves: Vec<Vec<f64>> = (0..m)
+                .map(|i| {
+                    let len = 1 + (i * 5 + trial * 3) % t;
+                    (0..len)
+                        .map(|_| {
+                            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                            ((s >> 40) % 4) as f64 // many ties
+                        })
+                        .collect()
+                })
+                .collect();
+            let views: Vec<&[f64]> = curves.iter().map(|c| c.as_slice()).collect();
+            let q = crate::score_matrix(&views, t).unwrap();
+            let lengths: Vec<usize> = curves.iter().map(|c| t - c.len() + 1).collect();
+            assert_eq!(fill_curves(&views, t).unwrap(), fill(q.view()));
+            assert_eq!(gaps_curves(&views, t).unwrap(), gaps(q.view(), &lengths).unwrap(), "{curves:?}");
+        }
     }
 
     #[test]

@@ -201,8 +201,8 @@ fn window_sum(metric: Metric, u: &[f64], v: &[f64]) -> f64 {
 /// Overlap-save FFT correlation of every sub-task, sharing the demonstration's spectra.
 fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec<Vec<f64>> {
     let d = x.ncols();
-    let centre = metric.centre(x);
-    let subs: Vec<Correlated> = ys.par_iter().map(|y| metric.correlated(*y, &centre)).collect();
+    let shift = metric.shift(x, ys);
+    let subs: Vec<Correlated> = ys.par_iter().map(|y| metric.correlated(*y, &shift)).collect();
     let v_len = metric.transformed_len(x.nrows());
     let u_lens: Vec<usize> = subs.iter().map(|s| s.u.nrows()).collect();
     let t_max = u_lens.iter().copied().max().unwrap_or(1);
@@ -249,7 +249,7 @@ fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec
             let start = b * step;
             let len = n.min(v_len - start);
             scr.cols.iter_mut().for_each(|v| *v = 0.0);
-            metric.fill_columns(x, &centre, start, len, &mut scr.cols, n);
+            metric.fill_columns(x, &shift, start, len, &mut scr.cols, n);
             kernel.forward(scr);
             if needs_energy {
                 for k in 0..n {
@@ -266,7 +266,7 @@ fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec
                     scr.energy[..t].iter().for_each(|&e| w.add(e));
                     let last = out.len() - 1;
                     for (q, o) in out.iter_mut().enumerate() {
-                        *o = scale * scr.real[q] + sub.offset - w.value();
+                        *o = (scale * scr.real[q] + sub.offset - w.value()) * sub.unscale;
                         if q < last {
                             w.add(scr.energy[q + t]);
                             w.add(-scr.energy[q]);
@@ -274,7 +274,7 @@ fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec
                     }
                 } else {
                     for (o, &r) in out.iter_mut().zip(&scr.real) {
-                        *o = scale * r + sub.offset;
+                        *o = (scale * r + sub.offset) * sub.unscale;
                     }
                 }
             }

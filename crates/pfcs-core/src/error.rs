@@ -76,10 +76,12 @@ pub enum Error {
         /// The names that exist.
         valid: &'static [&'static str],
     },
-    /// The result would not fit in the address space (`T x M` scores plus the curves).
+    /// The result (`T x M` scores plus the curves) would exceed the memory limit.
     TooLarge {
-        /// The bytes the score matrix and curves would need (saturated at `u128::MAX`).
+        /// The bytes the score matrix and curves would need.
         bytes: u128,
+        /// The limit: [`crate::Segmenter::memory_limit`], or the address space.
+        limit: u128,
     },
     /// Arrays handed to a lower-level function (score matrix, assignment) disagree in size.
     ShapeMismatch(String),
@@ -134,10 +136,12 @@ impl Error {
                 "unknown {kind} '{given}'; valid values are: {}",
                 valid.join(", ")
             ),
-            Error::TooLarge { bytes } => format!(
-                "the result needs {} bytes (scores T x M plus the curves, float64), more than \
-                 this machine can address; split the demonstration or segment fewer sub-tasks at once",
-                bytes
+            Error::TooLarge { bytes, limit } => format!(
+                "the result needs {bytes} bytes ({:.1} GiB: scores T x M plus the curves, float64), \
+                 more than the limit of {limit} bytes ({:.1} GiB); split the demonstration into \
+                 pieces or segment fewer sub-tasks at once",
+                *bytes as f64 / 2f64.powi(30),
+                *limit as f64 / 2f64.powi(30)
             ),
             Error::ShapeMismatch(msg) => msg.clone(),
         }

@@ -36,9 +36,9 @@ mod metric;
 mod score;
 mod segment;
 
-pub use assign::{fill, gaps, Mode, UNLABELLED};
+pub use assign::{fill, fill_curves, gaps, gaps_curves, Mode, UNLABELLED};
 pub use correlate::Method;
 pub use error::{Error, Input, Result};
 pub use metric::Metric;
-pub use score::score_matrix;
+pub use score::{score_matrix, score_rows};
 pub use segment::{result_bytes, segments, similarity, validate, Segment, Segmentation, Segmenter};

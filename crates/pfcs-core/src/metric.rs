@@ -89,13 +89,22 @@ impl FromStr for Metric {
 /// Writes the unit tangent `(b - a) / ‖b - a‖` into `out`, or zeros where `b == a`.
 ///
 /// Scales by the largest component first, so subnormal and huge differences normalise
-/// without underflow or overflow.
+/// without underflow or overflow; the direction of a step between finite samples is
+/// always found.
 #[inline]
 pub(crate) fn unit_tangent(a: &[f64], b: &[f64], out: &mut [f64]) {
     let mut big = 0.0f64;
     for ((o, &p), &q) in out.iter_mut().zip(a).zip(b) {
         *o = q - p;
         big = big.max(o.abs());
+    }
+    if big.is_infinite() {
+        // Finite samples near f64::MAX whose difference overflows: halve first (exact).
+        big = 0.0;
+        for ((o, &p), &q) in out.iter_mut().zip(a).zip(b) {
+            *o = 0.5 * q - 0.5 * p;
+            big = big.max(o.abs());
+        }
     }
     if big == 0.0 {
         return; // out is all zeros already
@@ -129,43 +138,85 @@ pub(crate) fn unit_tangents(x: ArrayView2<f64>) -> Array2<f64> {
     Array2::from_shape_vec((rows, d), out).unwrap_or_else(|_| Array2::zeros((rows, d)))
 }
 
-/// A metric rewritten as `s_n = scale · C_n + offset − [energy] Σ_{window} ‖v‖²`.
+/// A metric rewritten as `s_n = unscale · (scale · C_n + offset − [energy] Σ_{window} ‖v‖²)`.
 pub(crate) struct Correlated {
-    /// The sub-task's transformed rows `u`, `t_u x d`.
+    /// The sub-task's transformed rows `u`, `t_u x d`, times a power of two.
     pub u: Array2<f64>,
+    /// The factor of the correlation (2 for SSE's cross term).
     pub scale: f64,
+    /// The constant term (SSE: `-Σ‖u‖²`).
     pub offset: f64,
     /// Whether the windowed energy of `v` is subtracted (SSE).
     pub energy: bool,
+    /// Undoes the powers of two applied to `u` and `v` (exact).
+    pub unscale: f64,
+}
+
+/// How the demonstration is transformed before correlating: `v = gain · (x - centre)`
+/// (COS: unit tangents, no shift, gain 1).
+pub(crate) struct Shift {
+    pub centre: Vec<f64>,
+    /// A power of two that brings the largest `|x - centre|` near 1, so that products in
+    /// the FFT cannot overflow where the definition's sum does not; exact, so it changes no
+    /// rounding.
+    pub gain: f64,
+}
+
+/// A power of two near `1 / largest`, or 1 for zero.
+fn pow2_gain(largest: f64) -> f64 {
+    if largest > 0.0 && largest.is_finite() {
+        2f64.powi(-(largest.log2().floor() as i32).clamp(-1000, 1000))
+    } else {
+        1.0
+    }
+}
+
+fn largest_deviation(a: ArrayView2<f64>, centre: &[f64]) -> f64 {
+    a.rows().into_iter().fold(0.0, |m, row| row.iter().zip(centre).fold(m, |m, (v, c)| m.max((v - c).abs())))
 }
 
 impl Metric {
-    /// The shift applied to the demonstration and sub-tasks before correlating.
-    pub(crate) fn centre(self, x: ArrayView2<f64>) -> Vec<f64> {
+    /// The shift and gain of the demonstration (SSE: the demonstration's mean, and one gain
+    /// shared with every sub-task, since SSE mixes them).
+    pub(crate) fn shift(self, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Shift {
         match self {
+            Metric::Cos => Shift { centre: vec![0.0; x.ncols()], gain: 1.0 },
+            Metric::Ccs => {
+                let centre = vec![0.0; x.ncols()];
+                Shift { gain: pow2_gain(largest_deviation(x, &centre)), centre }
+            }
             Metric::Sse => {
                 let t = x.nrows() as f64;
                 // Mean computed as Σ(x/T), which cannot overflow for finite input.
-                x.axis_iter(Axis(1)).map(|col| col.iter().map(|v| v / t).sum()).collect()
+                let centre: Vec<f64> =
+                    x.axis_iter(Axis(1)).map(|col| col.iter().map(|v| v / t).sum()).collect();
+                let largest = ys
+                    .iter()
+                    .fold(largest_deviation(x, &centre), |m, y| m.max(largest_deviation(*y, &centre)));
+                Shift { gain: pow2_gain(largest), centre }
             }
-            _ => vec![0.0; x.ncols()],
         }
     }
 
     /// The sub-task side of the correlated form.
-    pub(crate) fn correlated(self, y: ArrayView2<f64>, centre: &[f64]) -> Correlated {
+    pub(crate) fn correlated(self, y: ArrayView2<f64>, shift: &Shift) -> Correlated {
         match self {
-            Metric::Ccs => Correlated { u: y.to_owned(), scale: 1.0, offset: 0.0, energy: false },
+            Metric::Ccs => {
+                let gain = pow2_gain(largest_deviation(y, &shift.centre));
+                let u = y.mapv(|v| v * gain);
+                Correlated { u, scale: 1.0, offset: 0.0, energy: false, unscale: 1.0 / (gain * shift.gain) }
+            }
             Metric::Cos => {
-                Correlated { u: unit_tangents(y), scale: 1.0, offset: 0.0, energy: false }
+                Correlated { u: unit_tangents(y), scale: 1.0, offset: 0.0, energy: false, unscale: 1.0 }
             }
             Metric::Sse => {
+                let g = shift.gain;
                 let mut u = y.to_owned();
                 for mut row in u.axis_iter_mut(Axis(0)) {
-                    row.iter_mut().zip(centre).for_each(|(v, c)| *v -= c);
+                    row.iter_mut().zip(&shift.centre).for_each(|(v, c)| *v = (*v - c) * g);
                 }
                 let energy: f64 = u.iter().map(|v| v * v).sum();
-                Correlated { u, scale: 2.0, offset: -energy, energy: true }
+                Correlated { u, scale: 2.0, offset: -energy, energy: true, unscale: 1.0 / (g * g) }
             }
         }
     }
@@ -176,7 +227,7 @@ impl Metric {
     pub(crate) fn fill_columns(
         self,
         x: ArrayView2<f64>,
-        centre: &[f64],
+        shift: &Shift,
         start: usize,
         len: usize,
         cols: &mut [f64],
@@ -188,8 +239,9 @@ impl Metric {
                 for j in 0..d {
                     let col = x.column(j);
                     let dst = &mut cols[j * stride..j * stride + len];
+                    let (c, g) = (shift.centre[j], shift.gain);
                     for (k, o) in dst.iter_mut().enumerate() {
-                        *o = col[start + k] - centre[j];
+                        *o = (col[start + k] - c) * g;
                     }
                 }
             }

@@ -22,6 +22,39 @@ const CHUNK: usize = 1 << 16;
 /// assert_eq!(q.column(0).to_vec(), vec![1.0, 3.0, 3.0, 2.0]);
 /// ```
 pub fn score_matrix(curves: &[&[f64]], demo_len: usize) -> Result<Array2<f64>> {
+    score_rows(curves, demo_len, 0..demo_len)
+}
+
+/// Rows `rows` of [`score_matrix`], without computing the others.
+pub fn score_rows(curves: &[&[f64]], demo_len: usize, rows: std::ops::Range<usize>) -> Result<Array2<f64>> {
+    check_curves(curves, demo_len)?;
+    if rows.end > demo_len || rows.start > rows.end {
+        return Err(Error::ShapeMismatch(format!(
+            "rows {rows:?} are outside a demonstration of {demo_len} samples"
+        )));
+    }
+    let mut q = zeros(rows.len(), curves.len())?;
+    q.axis_iter_mut(Axis(1)).into_par_iter().zip(curves.par_iter()).for_each(|(mut col, curve)| {
+        let width = demo_len - curve.len() + 1;
+        col.axis_chunks_iter_mut(Axis(0), CHUNK).into_par_iter().enumerate().for_each(
+            |(c, chunk)| covering_max(curve, width, rows.start + c * CHUNK, chunk),
+        );
+    });
+    Ok(q)
+}
+
+/// A zeroed `rows x cols` matrix, or [`Error::TooLarge`] where it cannot be allocated.
+pub(crate) fn zeros(rows: usize, cols: usize) -> Result<Array2<f64>> {
+    let too_large = || Error::TooLarge { bytes: 8 * rows as u128 * cols as u128, limit: isize::MAX as u128 };
+    let n = rows.checked_mul(cols).filter(|&n| n <= isize::MAX as usize / 8).ok_or_else(too_large)?;
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| too_large())?;
+    v.resize(n, 0.0);
+    Array2::from_shape_vec((rows, cols), v).map_err(|_| too_large())
+}
+
+/// Checks that every curve fits a demonstration of `demo_len` samples.
+pub(crate) fn check_curves(curves: &[&[f64]], demo_len: usize) -> Result<()> {
     for (i, c) in curves.iter().enumerate() {
         if c.is_empty() || c.len() > demo_len {
             return Err(Error::ShapeMismatch(format!(
@@ -30,19 +63,12 @@ pub fn score_matrix(curves: &[&[f64]], demo_len: usize) -> Result<Array2<f64>> {
             )));
         }
     }
-    let mut q = Array2::zeros((demo_len, curves.len()));
-    q.axis_iter_mut(Axis(1)).into_par_iter().zip(curves.par_iter()).for_each(|(mut col, curve)| {
-        let width = demo_len - curve.len() + 1;
-        col.axis_chunks_iter_mut(Axis(0), CHUNK).into_par_iter().enumerate().for_each(
-            |(c, chunk)| covering_max(curve, width, c * CHUNK, chunk),
-        );
-    });
-    Ok(q)
+    Ok(())
 }
 
 /// Fills `out[k - first]` with the maximum of `curve[n]` over the windows `n` of `width`
 /// samples that cover sample `k`.
-fn covering_max(curve: &[f64], width: usize, first: usize, mut out: ArrayViewMut1<f64>) {
+pub(crate) fn covering_max(curve: &[f64], width: usize, first: usize, mut out: ArrayViewMut1<f64>) {
     let last_offset = curve.len() - 1;
     let mut deque: VecDeque<usize> = VecDeque::new(); // offsets, values decreasing
     let mut next = first.saturating_sub(width - 1); // next offset to push

@@ -2,7 +2,7 @@
 
 use ndarray::{Array1, Array2, ArrayView1, ArrayView2};
 
-use crate::assign::{fill, gaps, Mode, UNLABELLED};
+use crate::assign::{fill_curves, gaps_curves, Mode, UNLABELLED};
 use crate::correlate::{curves, Method};
 use crate::error::{Error, Input, Result};
 use crate::metric::Metric;
@@ -18,6 +18,10 @@ pub struct Segmenter {
     pub mode: Mode,
     /// How curves are computed (default Auto).
     pub method: Method,
+    /// Refuse, before allocating, a request whose scores and curves need more bytes than
+    /// this ([`Error::TooLarge`]); `None`: only what cannot be addressed. The Python package
+    /// sets it to the machine's memory.
+    pub memory_limit: Option<u128>,
 }
 
 /// A run of equally labelled samples, `start..stop`.
@@ -34,21 +38,31 @@ pub struct Segment {
     pub score: f64,
 }
 
-/// The result of [`Segmenter::segment`].
+/// The result of [`Segmenter::segment`]: the labels and the curves they came from.
+///
+/// The score matrix `Q` is as large as the curves and follows from them in `O(T M)`, so it
+/// is not kept: [`Segmentation::scores`] computes it when asked.
 #[derive(Clone, Debug)]
 pub struct Segmentation {
     /// Per sample the sub-task index, or [`UNLABELLED`] (-1).
     pub labels: Array1<i64>,
-    /// `Q`, `T x M`: per sample and sub-task the best covering window's similarity.
-    pub scores: Array2<f64>,
     /// Per sub-task the similarity curve `s`, of length `T - t_i + 1`.
     pub curves: Vec<Array1<f64>>,
 }
 
 impl Segmentation {
+    /// `Q`, `T x M`: per sample and sub-task the best covering window's similarity.
+    pub fn scores(&self) -> Array2<f64> {
+        score_matrix(&self.curve_slices(), self.labels.len()).unwrap_or_default()
+    }
+
     /// The labels as runs, in time order, covering every sample.
     pub fn segments(&self) -> Vec<Segment> {
-        segments(self.labels.view(), self.scores.view())
+        runs(self.labels.view(), &self.curve_slices())
+    }
+
+    fn curve_slices(&self) -> Vec<&[f64]> {
+        self.curves.iter().map(|c| c.as_slice().unwrap_or(&[])).collect()
     }
 }
 
@@ -69,20 +83,22 @@ impl Segmenter {
     pub fn segment(&self, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<Segmentation> {
         let curves = self.curves(demo, subtasks)?;
         let views: Vec<&[f64]> = curves.iter().map(|c| c.as_slice().unwrap_or(&[])).collect();
-        let scores = score_matrix(&views, demo.nrows())?;
         let labels = match self.mode {
-            Mode::Fill => fill(scores.view()),
-            Mode::Gaps => {
-                let lengths: Vec<usize> = subtasks.iter().map(|y| y.nrows()).collect();
-                gaps(scores.view(), &lengths)?
-            }
+            Mode::Fill => fill_curves(&views, demo.nrows())?,
+            Mode::Gaps => gaps_curves(&views, demo.nrows())?,
         };
-        Ok(Segmentation { labels, scores, curves })
+        Ok(Segmentation { labels, curves })
     }
 
     /// The similarity curve of every sub-task, validated like [`Segmenter::segment`].
     pub fn curves(&self, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<Vec<Array1<f64>>> {
-        validate(self.metric, demo, subtasks)?;
+        check_shapes(self.metric, demo, subtasks)?;
+        let bytes = result_bytes(demo, subtasks);
+        let limit = self.memory_limit.unwrap_or(isize::MAX as u128).min(isize::MAX as u128);
+        if bytes > limit {
+            return Err(Error::TooLarge { bytes, limit });
+        }
+        check_values(demo, subtasks)?;
         let out = curves(self.metric, demo, subtasks, self.method);
         out.into_iter()
             .enumerate()
@@ -120,6 +136,16 @@ pub fn similarity(
 
 /// Checks everything the computation relies on; nothing after this can fail.
 pub fn validate(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<()> {
+    check_shapes(metric, demo, subtasks)?;
+    let bytes = result_bytes(demo, subtasks);
+    if bytes > isize::MAX as u128 {
+        return Err(Error::TooLarge { bytes, limit: isize::MAX as u128 });
+    }
+    check_values(demo, subtasks)
+}
+
+/// Sizes only: cheap, so they come before the size limit and the scan for NaN.
+fn check_shapes(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<()> {
     let (t, d) = demo.dim();
     if t == 0 {
         return Err(Error::EmptyDemo);
@@ -142,10 +168,11 @@ pub fn validate(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f6
             return Err(Error::SubtaskTooLong { subtask: i, len, demo_len: t });
         }
     }
-    let bytes = result_bytes(t, subtasks);
-    if bytes > isize::MAX as u128 {
-        return Err(Error::TooLarge { bytes });
-    }
+    Ok(())
+}
+
+/// Every value finite.
+fn check_values(demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<()> {
     finite(demo, Input::Demo)?;
     for (i, y) in subtasks.iter().enumerate() {
         finite(*y, Input::Subtask(i))?;
@@ -153,11 +180,13 @@ pub fn validate(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f6
     Ok(())
 }
 
-/// The bytes of the score matrix and the curves of a segmentation.
-pub fn result_bytes(demo_len: usize, subtasks: &[ArrayView2<f64>]) -> u128 {
-    let (t, m) = (demo_len as u128, subtasks.len() as u128);
+/// The bytes a segmentation allocates: its curves and score matrix, plus a row-major copy
+/// of the demonstration where it is not one already.
+pub fn result_bytes(demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> u128 {
+    let (t, m) = (demo.nrows() as u128, subtasks.len() as u128);
     let curves: u128 = subtasks.iter().map(|y| t + 1 - (y.nrows() as u128).min(t)).sum();
-    8 * (t * m + curves)
+    let copy = if demo.is_standard_layout() { 0 } else { t * demo.ncols() as u128 };
+    8 * (t * m + curves + copy)
 }
 
 fn finite(a: ArrayView2<f64>, input: Input) -> Result<()> {
@@ -172,24 +201,52 @@ fn finite(a: ArrayView2<f64>, input: Input) -> Result<()> {
 ///
 /// ```
 /// use ndarray::array;
-/// let runs = pfcs_core::segments(array![0, 0, -1, 1].view(), array![[1.0, 0.0], [2.0, 0.0], [0.0, 0.0], [0.0, 5.0]].view());
+/// let runs = pfcs_core::segments(array![0, 0, -1, 1].view(), array![[1.0, 0.0], [2.0, 0.0], [0.0, 0.0], [0.0, 5.0]].view()).unwrap();
 /// assert_eq!(runs.iter().map(|s| (s.label, s.start, s.stop)).collect::<Vec<_>>(),
 ///            vec![(Some(0), 0, 2), (None, 2, 3), (Some(1), 3, 4)]);
 /// assert_eq!(runs[0].score, 2.0);
 /// ```
-pub fn segments(labels: ArrayView1<i64>, scores: ArrayView2<f64>) -> Vec<Segment> {
+///
+/// Labels must be [`UNLABELLED`] or a column of `scores`, one per row.
+pub fn segments(labels: ArrayView1<i64>, scores: ArrayView2<f64>) -> Result<Vec<Segment>> {
+    if labels.len() != scores.nrows() {
+        return Err(Error::ShapeMismatch(format!(
+            "{} labels for a score matrix of {} rows",
+            labels.len(),
+            scores.nrows()
+        )));
+    }
+    let m = scores.ncols() as i64;
+    if let Some(bad) = labels.iter().find(|&&l| l != UNLABELLED && !(0..m).contains(&l)) {
+        return Err(Error::ShapeMismatch(format!(
+            "label {bad} is neither -1 (unlabelled) nor a sub-task index 0..{m}"
+        )));
+    }
+    Ok(split(labels, scores.ncols(), |l, start, stop| {
+        scores.column(l).slice(ndarray::s![start..stop]).fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+    }))
+}
+
+/// [`segments`] scored from the curves: a run's score is the best window covering any of
+/// its samples.
+fn runs(labels: ArrayView1<i64>, curves: &[&[f64]]) -> Vec<Segment> {
+    let t = labels.len();
+    split(labels, curves.len(), |l, start, stop| {
+        let curve = curves[l];
+        let width = (t + 1).saturating_sub(curve.len());
+        let (lo, hi) = ((start + 1).saturating_sub(width), stop.min(curve.len()));
+        curve.get(lo..hi).map_or(f64::NAN, |w| w.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)))
+    })
+}
+
+/// Splits labels into runs; `score(label, start, stop)` scores a labelled run.
+fn split(labels: ArrayView1<i64>, m: usize, score: impl Fn(usize, usize, usize) -> f64) -> Vec<Segment> {
     let mut out = Vec::new();
     let mut start = 0;
     for k in 1..=labels.len() {
         if k == labels.len() || labels[k] != labels[start] {
-            let label = usize::try_from(labels[start]).ok().filter(|&l| l < scores.ncols());
-            let score = match label {
-                Some(l) if k <= scores.nrows() => {
-                    scores.column(l).slice(ndarray::s![start..k]).fold(f64::NEG_INFINITY, |a, &b| a.max(b))
-                }
-                _ => f64::NAN,
-            };
-            debug_assert!(labels[start] == UNLABELLED || label.is_some());
+            let label = usize::try_from(labels[start]).ok().filter(|&l| l < m);
+            let score = label.map_or(f64::NAN, |l| score(l, start, k));
             out.push(Segment { label, start, stop: k, score });
             start = k;
         }

@@ -77,12 +77,12 @@ fn results_do_not_depend_on_thread_count() {
         for mode in [Mode::Fill, Mode::Gaps] {
             let run = |threads| {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-                pool.install(|| Segmenter { metric, mode, method: Method::Fft }.segment(x.view(), &views).unwrap())
+                pool.install(|| Segmenter { metric, mode, method: Method::Fft, ..Default::default() }.segment(x.view(), &views).unwrap())
             };
             let (a, b, c) = (run(1), run(2), run(3));
             assert_eq!(a.labels, b.labels);
             assert_eq!(a.labels, c.labels);
-            let bits = |s: &pfcs_core::Segmentation| s.scores.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            let bits = |s: &pfcs_core::Segmentation| s.scores().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a), bits(&b), "{metric} {mode}");
             assert_eq!(bits(&a), bits(&c), "{metric} {mode}");
         }
@@ -95,9 +95,9 @@ fn identical_sub_tasks_tie_to_the_lowest_index() {
     let y = x.slice(s![50..90, ..]).to_owned();
     for metric in Metric::ALL {
         for method in [Method::Direct, Method::Fft] {
-            let fill = Segmenter { metric, mode: Mode::Fill, method }.segment(x.view(), &[y.view(), y.view()]).unwrap();
+            let fill = Segmenter { metric, mode: Mode::Fill, method, ..Default::default() }.segment(x.view(), &[y.view(), y.view()]).unwrap();
             assert!(fill.labels.iter().all(|&l| l == 0), "{metric} {method}");
-            let gaps = Segmenter { metric, mode: Mode::Gaps, method }.segment(x.view(), &[y.view(), y.view()]).unwrap();
+            let gaps = Segmenter { metric, mode: Mode::Gaps, method, ..Default::default() }.segment(x.view(), &[y.view(), y.view()]).unwrap();
             // The first copy takes its best window; the second copy goes next to it.
             assert_eq!(gaps.labels.iter().filter(|&&l| l == 0).count(), 40, "{metric} {method}");
             assert!(gaps.labels.iter().any(|&l| l == 1), "{metric} {method}");

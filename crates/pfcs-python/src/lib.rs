@@ -1,19 +1,16 @@
 //! The Python binding of pfcs-core: convert, release the GIL, compute, map errors. Nothing
 //! else lives here; argument coercion is in `python/pfcs`, computation in pfcs-core.
 
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 
 use pfcs_core::{Method, Metric, Mode, Segmenter};
 
 /// A pfcs-core error as a `ValueError` (`MemoryError` for a result too large), naming
-/// sub-tasks as the caller did.
-fn value_error(e: pfcs_core::Error, names: Option<&[String]>) -> PyErr {
-    let msg = e.render(&|i| match names.and_then(|n| n.get(i)) {
-        Some(name) => format!("sub-task '{name}'"),
-        None => format!("sub-task {i}"),
-    });
+/// sub-tasks by `name`.
+fn py_error(e: pfcs_core::Error, name: &dyn Fn(usize) -> String) -> PyErr {
+    let msg = e.render(name);
     match e {
         pfcs_core::Error::TooLarge { .. } => PyMemoryError::new_err(msg),
         _ => PyValueError::new_err(msg),
@@ -21,40 +18,38 @@ fn value_error(e: pfcs_core::Error, names: Option<&[String]>) -> PyErr {
 }
 
 fn parse<T: std::str::FromStr<Err = pfcs_core::Error>>(s: &str) -> PyResult<T> {
-    s.parse().map_err(|e| value_error(e, None))
+    s.parse().map_err(|e| py_error(e, &|i| format!("sub-task {i}")))
 }
 
-/// similarity(demo, subtask, metric, method) -> ndarray
+/// similarity(demo, subtask, metric, method, memory_limit) -> ndarray
 ///
 /// The similarity curve of one sub-task over the demonstration (float64, length T - t + 1).
 #[pyfunction]
+#[pyo3(signature = (demo, subtask, metric, method, memory_limit=None))]
 fn similarity<'py>(
     py: Python<'py>,
     demo: PyReadonlyArray2<'py, f64>,
     subtask: PyReadonlyArray2<'py, f64>,
     metric: &str,
     method: &str,
+    memory_limit: Option<u128>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let (metric, method): (Metric, Method) = (parse(metric)?, parse(method)?);
+    let segmenter = Segmenter { metric: parse(metric)?, method: parse(method)?, memory_limit, ..Default::default() };
     let (x, y) = (demo.as_array(), subtask.as_array());
-    let curve = py
-        .detach(|| pfcs_core::similarity(x, y, metric, method))
-        .map_err(|e| value_error(e, None))?;
-    Ok(curve.into_pyarray(py))
+    let mut curves = py
+        .detach(|| segmenter.curves(x, &[y]))
+        .map_err(|e| py_error(e, &|_| "the sub-task".into()))?;
+    Ok(curves.pop().unwrap_or_default().into_pyarray(py))
 }
 
-/// The arrays of one segmentation: labels, scores (Q), curves, and the runs as
-/// (label, start, stop, score) tuples.
-type Arrays<'py> = (
-    Bound<'py, PyArray1<i64>>,
-    Bound<'py, PyArray2<f64>>,
-    Vec<Bound<'py, PyArray1<f64>>>,
-    Vec<(i64, usize, usize, f64)>,
-);
+/// The arrays of one segmentation: labels, curves, and the runs as (label, start, stop,
+/// score) tuples.
+type Arrays<'py> = (Bound<'py, PyArray1<i64>>, Vec<Bound<'py, PyArray1<f64>>>, Vec<(i64, usize, usize, f64)>);
 
-/// segment(demo, subtasks, names, metric, mode, method) -> (labels, scores, curves, runs)
+/// segment(demo, subtasks, names, metric, mode, method, memory_limit) -> (labels, curves, runs)
 #[pyfunction]
-#[pyo3(signature = (demo, subtasks, names, metric, mode, method))]
+#[pyo3(signature = (demo, subtasks, names, metric, mode, method, memory_limit=None))]
+#[allow(clippy::too_many_arguments)]
 fn segment<'py>(
     py: Python<'py>,
     demo: PyReadonlyArray2<'py, f64>,
@@ -63,8 +58,10 @@ fn segment<'py>(
     metric: &str,
     mode: &str,
     method: &str,
+    memory_limit: Option<u128>,
 ) -> PyResult<Arrays<'py>> {
-    let segmenter = Segmenter { metric: parse(metric)?, mode: parse(mode)?, method: parse(method)? };
+    let segmenter =
+        Segmenter { metric: parse(metric)?, mode: parse(mode)?, method: parse(method)?, memory_limit };
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let (seg, runs) = py
@@ -73,13 +70,39 @@ fn segment<'py>(
             let runs = seg.segments();
             Ok((seg, runs))
         })
-        .map_err(|e| value_error(e, names.as_deref()))?;
+        .map_err(|e| {
+            py_error(e, &|i| match names.as_ref().and_then(|n| n.get(i)) {
+                Some(name) => format!("sub-task '{name}'"),
+                None => format!("sub-task {i}"),
+            })
+        })?;
     let runs = runs
         .into_iter()
         .map(|s| (s.label.map_or(pfcs_core::UNLABELLED, |l| l as i64), s.start, s.stop, s.score))
         .collect();
     let curves = seg.curves.into_iter().map(|c| c.into_pyarray(py)).collect();
-    Ok((seg.labels.into_pyarray(py), seg.scores.into_pyarray(py), curves, runs))
+    Ok((seg.labels.into_pyarray(py), curves, runs))
+}
+
+/// score_matrix(curves, demo_len) -> ndarray
+///
+/// Q (T x M): per sample and sub-task the best similarity of a covering window.
+#[pyfunction]
+fn score_matrix<'py>(
+    py: Python<'py>,
+    curves: Vec<PyReadonlyArray1<'py, f64>>,
+    demo_len: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let views: Vec<_> = curves.iter().map(|c| c.as_array()).collect();
+    let q = py
+        .detach(|| {
+            let owned: Vec<std::borrow::Cow<[f64]>> =
+                views.iter().map(|v| v.as_slice().map_or_else(|| v.to_vec().into(), Into::into)).collect();
+            let slices: Vec<&[f64]> = owned.iter().map(|c| c.as_ref()).collect();
+            pfcs_core::score_matrix(&slices, demo_len)
+        })
+        .map_err(|e| py_error(e, &|i| format!("curve {i}")))?;
+    Ok(q.into_pyarray(py))
 }
 
 /// The compiled core of pfcs; use the `pfcs` package, not this module.
@@ -87,6 +110,7 @@ fn segment<'py>(
 fn _pfcs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(similarity, m)?)?;
     m.add_function(wrap_pyfunction!(segment, m)?)?;
+    m.add_function(wrap_pyfunction!(score_matrix, m)?)?;
     m.add("METRICS", Metric::NAMES.to_vec())?;
     m.add("MODES", Mode::NAMES.to_vec())?;
     m.add("METHODS", Method::NAMES.to_vec())?;
