@@ -147,21 +147,27 @@ fn best_free_row(q: ArrayView2<f64>, c: usize, z: &[i64]) -> Option<(f64, usize)
     best
 }
 
-/// Rows per parallel chunk of [`fill_curves`].
-const ROWS: usize = 4096;
+/// Rows per parallel chunk of [`fill_curves`] and [`gaps_curves`].
+const ROWS: usize = 1 << 14;
 
-/// [`fill`] of `score_matrix(curves, demo_len)`, without storing `Q`: rows are scored and
-/// labelled chunk by chunk.
+/// [`fill`] of `score_matrix(curves, demo_len)`, without storing `Q`: each chunk of rows
+/// keeps a running best over the sub-tasks, in order, so ties go to the lowest index.
 pub fn fill_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
     check_curves(curves, demo_len)?;
     let mut z = Array1::from_elem(demo_len, UNLABELLED);
     z.axis_chunks_iter_mut(Axis(0), ROWS).into_par_iter().enumerate().for_each(|(c, mut out)| {
         let first = c * ROWS;
-        let mut q = ndarray::Array2::zeros((out.len(), curves.len()));
-        for (curve, col) in curves.iter().zip(q.axis_iter_mut(Axis(1))) {
-            covering_max(curve, demo_len - curve.len() + 1, first, col);
+        let mut best = Array1::from_elem(out.len(), f64::NEG_INFINITY);
+        let mut col = Array1::zeros(out.len());
+        for (i, curve) in curves.iter().enumerate() {
+            covering_max(curve, demo_len - curve.len() + 1, first, col.view_mut());
+            for ((z, b), &v) in out.iter_mut().zip(best.iter_mut()).zip(col.iter()) {
+                if v > *b || *z == UNLABELLED {
+                    *b = v;
+                    *z = i as i64;
+                }
+            }
         }
-        out.assign(&fill(q.view()));
     });
     Ok(z)
 }

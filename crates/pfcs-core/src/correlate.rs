@@ -252,8 +252,14 @@ fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec
             metric.fill_columns(x, &shift, start, len, &mut scr.cols, n);
             kernel.forward(scr);
             if needs_energy {
+                // Compensated prefix sums of ‖v_k‖² over the block, shared by every sub-task:
+                // a window's energy is (hi[b] - hi[a]) + (lo[b] - lo[a]), without drift.
+                let mut sum = NeumaierSum::default();
                 for k in 0..n {
-                    scr.energy[k] = (0..d).map(|j| scr.cols[j * n + k].powi(2)).sum();
+                    let e: f64 = (0..d).map(|j| scr.cols[j * n + k].powi(2)).sum();
+                    sum.add(e);
+                    scr.energy_hi[k + 1] = sum.sum;
+                    scr.energy_lo[k + 1] = sum.comp;
                 }
             }
             for (i, out) in outputs {
@@ -261,16 +267,11 @@ fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec
                 kernel.correlate(scr, &spectra[i]);
                 let scale = sub.scale / n as f64;
                 if sub.energy {
-                    let mut w = NeumaierSum::default();
                     let t = sub.u.nrows();
-                    scr.energy[..t].iter().for_each(|&e| w.add(e));
-                    let last = out.len() - 1;
+                    let (hi, lo) = (&scr.energy_hi, &scr.energy_lo);
                     for (q, o) in out.iter_mut().enumerate() {
-                        *o = (scale * scr.real[q] + sub.offset - w.value()) * sub.unscale;
-                        if q < last {
-                            w.add(scr.energy[q + t]);
-                            w.add(-scr.energy[q]);
-                        }
+                        let w = (hi[q + t] - hi[q]) + (lo[q + t] - lo[q]);
+                        *o = (scale * scr.real[q] + sub.offset - w) * sub.unscale;
                     }
                 } else {
                     for (o, &r) in out.iter_mut().zip(&scr.real) {
@@ -298,7 +299,8 @@ struct Scratch {
     spec: Vec<Complex<f64>>,
     acc: Vec<Complex<f64>>,
     real: Vec<f64>,
-    energy: Vec<f64>,
+    energy_hi: Vec<f64>,
+    energy_lo: Vec<f64>,
     fwd: Vec<Complex<f64>>,
     inv: Vec<Complex<f64>>,
 }
@@ -312,13 +314,15 @@ impl BlockKernel {
             spec: vec![Complex::default(); self.d * h],
             acc: vec![Complex::default(); h],
             real: vec![0.0; self.n],
-            energy: vec![0.0; self.n],
+            energy_hi: vec![0.0; self.n + 1],
+            energy_lo: vec![0.0; self.n + 1],
             fwd: self.r2c.make_scratch_vec(),
             inv: self.c2r.make_scratch_vec(),
         }
     }
 
     /// Spectra of the block's columns.
+    #[inline(never)]
     fn forward(&self, s: &mut Scratch) {
         let (n, h) = (self.n, self.n / 2 + 1);
         for j in 0..self.d {
@@ -329,13 +333,39 @@ impl BlockKernel {
 
     /// `s.real` = unnormalised circular correlation of the block with one sub-task, summed
     /// over dimensions in the frequency domain.
+    #[inline(never)]
     fn correlate(&self, s: &mut Scratch, conj_spectrum: &[Complex<f64>]) {
         let h = self.n / 2 + 1;
-        s.acc.iter_mut().for_each(|c| *c = Complex::default());
-        for j in 0..self.d {
-            let (v, u) = (&s.spec[j * h..(j + 1) * h], &conj_spectrum[j * h..(j + 1) * h]);
-            for ((a, &p), &q) in s.acc.iter_mut().zip(v).zip(u) {
-                *a += p * q;
+        let (v, u) = (&s.spec, conj_spectrum);
+        // One pass over the frequencies, dimensions summed in order 0..d (the rounding of
+        // a loop over dimensions outside).
+        match self.d {
+            1 => {
+                for ((a, &p), &q) in s.acc.iter_mut().zip(v).zip(u) {
+                    *a = p * q;
+                }
+            }
+            2 => {
+                let (v1, u1) = (&v[h..2 * h], &u[h..2 * h]);
+                for ((((a, &p0), &q0), &p1), &q1) in s.acc.iter_mut().zip(v).zip(u).zip(v1).zip(u1) {
+                    *a = p0 * q0 + p1 * q1;
+                }
+            }
+            3 => {
+                let (v1, u1, v2, u2) = (&v[h..2 * h], &u[h..2 * h], &v[2 * h..3 * h], &u[2 * h..3 * h]);
+                let pairs = v.iter().zip(u).zip(v1.iter().zip(u1)).zip(v2.iter().zip(u2));
+                for (a, (((&p0, &q0), (&p1, &q1)), (&p2, &q2))) in s.acc.iter_mut().zip(pairs) {
+                    *a = p0 * q0 + p1 * q1 + p2 * q2;
+                }
+            }
+            _ => {
+                s.acc.iter_mut().for_each(|c| *c = Complex::default());
+                for j in 0..self.d {
+                    let (vj, uj) = (&v[j * h..(j + 1) * h], &u[j * h..(j + 1) * h]);
+                    for ((a, &p), &q) in s.acc.iter_mut().zip(vj).zip(uj) {
+                        *a += p * q;
+                    }
+                }
             }
         }
         // A real signal's spectrum is real at DC and Nyquist; clear the rounding there.
@@ -345,8 +375,7 @@ impl BlockKernel {
     }
 }
 
-/// Neumaier's compensated sum: the windowed energies of the FFT path slide over a block
-/// without drifting.
+/// Neumaier's compensated sum: the running energy of a block, kept as `sum + comp`.
 #[derive(Default)]
 struct NeumaierSum {
     sum: f64,
@@ -363,10 +392,6 @@ impl NeumaierSum {
             self.comp += (x - t) + self.sum;
         }
         self.sum = t;
-    }
-    #[inline]
-    fn value(&self) -> f64 {
-        self.sum + self.comp
     }
 }
 

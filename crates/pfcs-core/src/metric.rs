@@ -18,6 +18,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use ndarray::{Array2, ArrayView2, Axis};
+use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 
@@ -171,8 +172,32 @@ fn pow2_gain(largest: f64) -> f64 {
     }
 }
 
-fn largest_deviation(a: ArrayView2<f64>, centre: &[f64]) -> f64 {
-    a.rows().into_iter().fold(0.0, |m, row| row.iter().zip(centre).fold(m, |m, (v, c)| m.max((v - c).abs())))
+/// Per column the sum of `a / len`, and the largest `|a|`.
+///
+/// Rows are taken in fixed chunks summed in order, so the result is the same for any
+/// number of threads.
+fn column_stats(a: ArrayView2<f64>) -> (Vec<f64>, f64) {
+    let d = a.ncols();
+    let inv = 1.0 / a.nrows().max(1) as f64;
+    let parts: Vec<(Vec<f64>, f64)> = a
+        .axis_chunks_iter(Axis(0), 1 << 15)
+        .into_par_iter()
+        .map(|chunk| {
+            let (mut sum, mut big) = (vec![0.0; d], vec![0.0f64; d]);
+            for (j, col) in chunk.columns().into_iter().enumerate() {
+                sum[j] = col.iter().fold(0.0, |s, v| s + v * inv);
+                big[j] = col.iter().fold(0.0, |b, v| b.max(v.abs()));
+            }
+            (sum, big.into_iter().fold(0.0, f64::max))
+        })
+        .collect();
+    let mut sum = vec![0.0; d];
+    let mut big = 0.0f64;
+    for (s, b) in parts {
+        sum.iter_mut().zip(s).for_each(|(t, v)| *t += v);
+        big = big.max(b);
+    }
+    (sum, big)
 }
 
 impl Metric {
@@ -181,19 +206,13 @@ impl Metric {
     pub(crate) fn shift(self, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Shift {
         match self {
             Metric::Cos => Shift { centre: vec![0.0; x.ncols()], gain: 1.0 },
-            Metric::Ccs => {
-                let centre = vec![0.0; x.ncols()];
-                Shift { gain: pow2_gain(largest_deviation(x, &centre)), centre }
-            }
+            Metric::Ccs => Shift { centre: vec![0.0; x.ncols()], gain: pow2_gain(column_stats(x).1) },
             Metric::Sse => {
-                let t = x.nrows() as f64;
-                // Mean computed as Σ(x/T), which cannot overflow for finite input.
-                let centre: Vec<f64> =
-                    x.axis_iter(Axis(1)).map(|col| col.iter().map(|v| v / t).sum()).collect();
-                let largest = ys
-                    .iter()
-                    .fold(largest_deviation(x, &centre), |m, y| m.max(largest_deviation(*y, &centre)));
-                Shift { gain: pow2_gain(largest), centre }
+                // The mean as Σ(x/T), which cannot overflow for finite input; |x - c| is at
+                // most 2 max|x|, which bounds the gain.
+                let (centre, big) = column_stats(x);
+                let largest = ys.iter().fold(big, |m, y| m.max(column_stats(*y).1));
+                Shift { gain: pow2_gain(2.0 * largest), centre }
             }
         }
     }
@@ -202,7 +221,7 @@ impl Metric {
     pub(crate) fn correlated(self, y: ArrayView2<f64>, shift: &Shift) -> Correlated {
         match self {
             Metric::Ccs => {
-                let gain = pow2_gain(largest_deviation(y, &shift.centre));
+                let gain = pow2_gain(column_stats(y).1);
                 let u = y.mapv(|v| v * gain);
                 Correlated { u, scale: 1.0, offset: 0.0, energy: false, unscale: 1.0 / (gain * shift.gain) }
             }
@@ -224,6 +243,7 @@ impl Metric {
     /// Writes the demonstration's transformed rows `v[start .. start + len]` column by column
     /// into `cols` (`d` columns of stride `stride`); used block by block so the transformed
     /// demonstration is never stored whole.
+    #[inline(never)]
     pub(crate) fn fill_columns(
         self,
         x: ArrayView2<f64>,

@@ -1,7 +1,5 @@
 //! The score matrix `Q`: per sample, the best window of each sub-task that covers it.
 
-use std::collections::VecDeque;
-
 use ndarray::{Array2, ArrayViewMut1, Axis};
 use rayon::prelude::*;
 
@@ -68,24 +66,54 @@ pub(crate) fn check_curves(curves: &[&[f64]], demo_len: usize) -> Result<()> {
 
 /// Fills `out[k - first]` with the maximum of `curve[n]` over the windows `n` of `width`
 /// samples that cover sample `k`.
+///
+/// Van Herk / Gil-Werman: with `a[j] = curve[j - width + 1]` (−∞ outside the curve), the
+/// answer is `max a[k ..= k + width - 1]`, the larger of a suffix maximum of one block of
+/// `width` and a prefix maximum of the next. Branch-free, three passes, any data.
 pub(crate) fn covering_max(curve: &[f64], width: usize, first: usize, mut out: ArrayViewMut1<f64>) {
-    let last_offset = curve.len() - 1;
-    let mut deque: VecDeque<usize> = VecDeque::new(); // offsets, values decreasing
-    let mut next = first.saturating_sub(width - 1); // next offset to push
-    for (q, o) in out.iter_mut().enumerate() {
-        let k = first + q;
-        let (lo, hi) = (k.saturating_sub(width - 1), k.min(last_offset));
-        while next <= hi {
-            while deque.back().is_some_and(|&b| curve[b] <= curve[next]) {
-                deque.pop_back();
-            }
-            deque.push_back(next);
-            next += 1;
+    let len = out.len();
+    if len == 0 {
+        return;
+    }
+    let w = width;
+    let span = len + w - 1;
+    // a[first .. first + span], padded with -inf where it falls outside the curve.
+    let mut a = vec![f64::NEG_INFINITY; span];
+    let lo = first.saturating_sub(w - 1); // first curve offset inside the span
+    let skip = (w - 1).saturating_sub(first); // span positions before it
+    if lo < curve.len() {
+        let n = (curve.len() - lo).min(span - skip);
+        a[skip..skip + n].copy_from_slice(&curve[lo..lo + n]);
+    }
+    // Blocks of w over the global index j = first + i: the first whole one starts at head.
+    let head = (w - first % w) % w;
+    // Suffix maxima within blocks, backwards; then prefix maxima forwards, emitting each
+    // window as soon as its last block's prefix is known.
+    let mut suffix = vec![f64::NEG_INFINITY; span];
+    let mut stop = span;
+    while stop > 0 {
+        // The piece [start, stop) ends at a block end or at the span's end.
+        let start = if stop > head { head + (stop - 1 - head) / w * w } else { 0 };
+        let mut run = f64::NEG_INFINITY;
+        for i in (start..stop).rev() {
+            run = run.max(a[i]);
+            suffix[i] = run;
         }
-        while deque.front().is_some_and(|&f| f < lo) {
-            deque.pop_front();
+        stop = start;
+    }
+    let mut prefix = f64::NEG_INFINITY;
+    let mut next_block = head;
+    for i in 0..span {
+        if i == next_block {
+            prefix = f64::NEG_INFINITY;
+            next_block += w;
         }
-        *o = deque.front().map_or(f64::NEG_INFINITY, |&f| curve[f]);
+        prefix = prefix.max(a[i]);
+        if i + 1 >= w {
+            // Window a[q ..= q + w - 1] with q = i + 1 - w: the suffix of its first block and
+            // the prefix of its last (the same block when aligned: then the prefix is all).
+            out[i + 1 - w] = suffix[i + 1 - w].max(prefix);
+        }
     }
 }
 

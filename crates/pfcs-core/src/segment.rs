@@ -1,6 +1,7 @@
 //! The whole pipeline: validate, correlate, score, assign.
 
-use ndarray::{Array1, Array2, ArrayView1, ArrayView2};
+use ndarray::{Array1, Array2, ArrayView1, ArrayView2, Axis};
+use rayon::prelude::*;
 
 use crate::assign::{fill_curves, gaps_curves, Mode, UNLABELLED};
 use crate::correlate::{curves, Method};
@@ -103,7 +104,8 @@ impl Segmenter {
         out.into_iter()
             .enumerate()
             .map(|(i, c)| {
-                if c.iter().all(|v| v.is_finite()) {
+                let finite = c.par_chunks(1 << 16).all(|ch| ch.iter().fold(true, |ok, v| ok & v.is_finite()));
+                if finite {
                     Ok(Array1::from(c))
                 } else {
                     Err(Error::Overflow { subtask: i })
@@ -190,7 +192,11 @@ pub fn result_bytes(demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> u128
 }
 
 fn finite(a: ArrayView2<f64>, input: Input) -> Result<()> {
-    if a.iter().all(|v| v.is_finite()) {
+    let all_finite = a
+        .axis_chunks_iter(Axis(0), 1 << 14)
+        .into_par_iter()
+        .all(|chunk| chunk.iter().fold(true, |ok, v| ok & v.is_finite()));
+    if all_finite {
         return Ok(());
     }
     let ((row, col), &value) = a.indexed_iter().find(|(_, v)| !v.is_finite()).unwrap_or(((0, 0), &f64::NAN));
