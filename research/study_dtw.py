@@ -12,7 +12,7 @@ import numpy as np
 import common as C, methods as M, dtw
 import pfcs.io as io
 
-DIMS = dict(position=3, orientation=9, joint_positions=7, gripper=1)
+DIMS = dict(velocity=3, position=3, orientation=9, joint_positions=7, gripper=1)
 
 
 def quat_to_rot(q):

@@ -50,14 +50,40 @@ def _write_result(seg: Segmentation, path: Path) -> None:
         raise SystemExit(f"pfcs: --out {path}: use a .json or .csv file name")
 
 
+def _recording_options(args: argparse.Namespace, paths: Sequence[str]):
+    """The --topic/--frame/--field/--joints keyword arguments, for the files that are recordings."""
+    from .io import _is_bag_path
+
+    given = {k: getattr(args, k, None) for k in ("topic", "frame", "field", "joints")}
+    given = {k: v for k, v in given.items() if v is not None}
+    if given and not any(_is_bag_path(p) for p in paths):
+        flags = ", ".join("--" + k for k in given)
+        raise ValueError(f"{flags} only apply to robot recordings (.bag, .mcap, a ROS 2 bag directory)")
+
+    def options(path: str) -> dict:
+        return dict(given) if _is_bag_path(path) else {}
+
+    return options
+
+
+def _add_recording_options(s: argparse.ArgumentParser) -> None:
+    g = s.add_argument_group("robot recordings (.bag, .mcap, ROS 2 bag directory; needs pfcs[ros])")
+    g.add_argument("--topic", metavar="TOPIC", help="the topic to read, e.g. /tf, /joint_states (optional if one topic has a supported type)")
+    g.add_argument("--frame", metavar="FRAME", help="/tf topics: the child frame, e.g. gripper_link")
+    g.add_argument("--field", metavar="FIELD", help="position (default), orientation, pose, velocity, effort, linear, angular, twist, or an attribute path")
+    g.add_argument("--joints", type=lambda t: [j for j in t.split(",") if j], metavar="J1,J2", help="JointState topics: the joints to read, in this order")
+
+
 def cmd_segment(args: argparse.Namespace) -> int:
     from . import io
     from .preprocess import parse_smoothing
 
     smooth = parse_smoothing(args.smooth)
 
+    recording = _recording_options(args, [args.demo] + [f for _, f in args.subtask])
+
     def load(path: str):
-        data = io.load(path, columns=args.columns)
+        data = io.load(path, columns=args.columns, **recording(path))
         bad = np.argwhere(~np.isfinite(data))
         if bad.size:
             row, col = bad[0]
@@ -87,6 +113,51 @@ def cmd_segment(args: argparse.Namespace) -> int:
         plot.save(plot.trajectory(demo, seg, subtasks=subtasks, title=Path(args.demo).name), args.plot)
         print(f"wrote {args.plot}")
     return 0
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    from .batch import expand_demos, segment_many
+    from .preprocess import parse_smoothing
+
+    smooth = parse_smoothing(args.smooth)
+    names = [name for name, _ in args.subtask]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(
+            f"duplicate sub-task name(s) {', '.join(map(repr, twice))}; give each --subtask a distinct NAME"
+        )
+    paths = expand_demos(args.demos)
+    sub_files = {str(Path(f).resolve()) for _, f in args.subtask}
+    paths = [p for p in paths if str(Path(p).resolve()) not in sub_files]  # a sub-task is not a demo
+    if not paths:
+        raise ValueError(f"no demonstrations in {' '.join(args.demos)} (besides the sub-task files)")
+    _recording_options(args, paths + [f for _, f in args.subtask])  # checks --topic & co. apply
+    options = {k: getattr(args, k) for k in ("topic", "frame", "field", "joints") if getattr(args, k) is not None}
+    if args.columns is not None:
+        options["columns"] = args.columns
+    from . import io
+    from .batch import _options_for
+
+    subtasks = {}
+    for name, f in args.subtask:
+        data = io.load(f, **_options_for(f, options))
+        subtasks[name] = data if smooth.kind == "none" else smooth(data)
+    result = segment_many(
+        paths, subtasks, metric=args.metric, mode=args.mode, method=args.method,
+        progress=not args.no_progress, client=args.scheduler, load_options=options,
+        preprocess=None if smooth.kind == "none" else smooth,
+        on_error="record" if args.keep_going else "raise",
+    )
+    print(result)
+    for name, err in result.errors.items():
+        print(f"pfcs: {name}: {err}", file=sys.stderr)
+    if args.out:
+        result.write(args.out)
+        print(f"wrote {args.out}")
+    if args.summary:
+        result.write(args.summary, table="summary")
+        print(f"wrote {args.summary}")
+    return 1 if result.errors else 0
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -123,7 +194,8 @@ def parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("segment", help="segment a recording into sub-tasks", description=(
         "Segment DEMO by the given sub-task demonstrations and print the segments. "
-        "Files: .txt (whitespace), .csv, .npy, .npz, .h5 (Fetch recorder)."))
+        "Files: .txt (whitespace), .csv, .npy, .npz, .h5 (Fetch recorder), and robot recordings: "
+        ".bag (ROS 1), .mcap, a ROS 2 bag directory (with --topic/--frame)."))
     s.add_argument("demo", help="the full-task demonstration file")
     s.add_argument("--subtask", "-s", action="append", type=_subtask_arg, required=True, metavar="NAME=FILE",
                    help="a sub-task demonstration (repeat for each sub-task)")
@@ -134,7 +206,28 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
     s.add_argument("--out", metavar="FILE", help="write the result to .json (segments and labels) or .csv (segments)")
     s.add_argument("--plot", metavar="FILE", help="write a trajectory figure (.png or .pdf)")
+    _add_recording_options(s)
     s.set_defaults(func=cmd_segment)
+
+    b = sub.add_parser("batch", help="segment many recordings into one table", description=(
+        "Segment every demonstration in DIR_OR_GLOB (directories, glob patterns such as 'runs/*.bag' "
+        "or files) by the same sub-tasks; print a summary per demonstration and write one table. "
+        "With --scheduler the work runs on a Dask cluster (the workers must see the files)."))
+    b.add_argument("demos", nargs="+", metavar="DIR_OR_GLOB", help="directories, glob patterns (quote them) or files")
+    b.add_argument("--subtask", "-s", action="append", type=_subtask_arg, required=True, metavar="NAME=FILE",
+                   help="a sub-task demonstration (repeat for each sub-task)")
+    b.add_argument("--metric", choices=METRICS, default="cos", help="similarity metric (default: cos)")
+    b.add_argument("--mode", choices=MODES, default="fill", help="fill or gaps (default: fill)")
+    b.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed (default: auto)")
+    b.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
+    b.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
+    b.add_argument("--out", metavar="FILE", help="write the segment table: .csv, .json (segments and summary) or .parquet")
+    b.add_argument("--summary", metavar="FILE", help="write the per-demonstration summary: .csv, .json or .parquet")
+    b.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786 (needs pfcs[dask])")
+    b.add_argument("--keep-going", action="store_true", help="record failing demonstrations and go on (exit status 1 if any failed)")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_recording_options(b)
+    b.set_defaults(func=cmd_batch)
 
     r = sub.add_parser("reproduce", help="reproduce an experiment of the paper", description=(
         "Reproduce the paper's Table II on the Fetch table-setting data: CCS, SSE and COS, raw and "

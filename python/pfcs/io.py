@@ -13,6 +13,8 @@
 Errors are :class:`FileNotFoundError` (missing file) or :class:`ValueError`
 (unreadable content), and always name the file. HDF5 support needs h5py
 (``pip install pfcs[hdf5]``), imported only when an HDF5 file is read.
+Robot recordings (``.bag``, ``.mcap``, ROS 2 bag directories) are read by
+:mod:`pfcs.bags` and need rosbags (``pip install "pfcs[ros]"``).
 """
 
 from __future__ import annotations
@@ -505,6 +507,10 @@ def load(
     delimiter: Optional[str] = None,
     skip_header: Optional[int] = None,
     key: Optional[str] = None,
+    topic: Optional[str] = None,
+    frame: Optional[str] = None,
+    field: Optional[str] = None,
+    joints: Optional[Sequence[str]] = None,
 ) -> np.ndarray:
     """Load one demonstration as a float64 array of shape ``(T, d)``.
 
@@ -524,6 +530,14 @@ def load(
     ``.h5``, ``.hdf5``
         A Fetch recorder file; `key` is the channel (default ``"position"``),
         see :func:`load_fetch_h5`.
+    ``.bag`` (ROS 1), ``.mcap``, or a directory containing ``metadata.yaml`` (ROS 2)
+        A robot recording, read with :func:`pfcs.bags.load_bag`: `topic` chooses the
+        topic (optional if only one has a supported type), `frame` the ``/tf`` child
+        frame, `field` what to read (``position``, ``orientation``, ``pose``, joint
+        ``velocity``, ...), `joints` the joints of a JointState topic. `columns` may
+        name the columns (``x``, ``y``, ``z``, ``qx`` ..., joint names). The time
+        stamps are dropped; use :func:`pfcs.bags.load_bag` to keep them. Needs
+        ``rosbags`` (``pip install "pfcs[ros]"``).
 
     Parameters
     ----------
@@ -543,6 +557,9 @@ def load(
         ``skip_header=0`` every row must be numeric.
     key : str, optional
         ``.npz``: the array name. ``.h5``: the channel or data-set path.
+    topic, frame, field, joints : optional
+        Recordings only (``.bag``, ``.mcap``, ROS 2 bag directories): see
+        :func:`pfcs.bags.load_bag`.
 
     Returns
     -------
@@ -571,13 +588,22 @@ def load(
     >>> X.shape  # doctest: +SKIP
     (7338, 3)
     """
+    bag_only = {"topic": topic, "frame": frame, "field": field, "joints": joints}
+    if _is_bag_path(path):
+        return _load_bag(path, columns=columns, key=key, text_only={"delimiter": delimiter, "skip_header": skip_header}, **bag_only)
     p = _check_exists(path)
     suffix = p.suffix.lower()
     if suffix not in _LOAD_SUFFIXES:
         raise ValueError(
             f"'{p}': unsupported file type {p.suffix!r}; supported: "
             + ", ".join(_LOAD_SUFFIXES)
-            + "."
+            + ", and robot recordings (.bag, .mcap, a ROS 2 bag directory)."
+        )
+    given_bag = [k for k, v in bag_only.items() if v is not None]
+    if given_bag:
+        raise ValueError(
+            f"'{p}': {', '.join(given_bag)} only apply to robot recordings (.bag, .mcap, a ROS 2 "
+            f"bag directory), not {suffix}."
         )
     text_only = {"delimiter": delimiter, "skip_header": skip_header}
     if suffix not in _TEXT_SUFFIXES:
@@ -622,6 +648,36 @@ def load(
     except (zipfile.BadZipFile, EOFError, OSError) as exc:
         raise ValueError(f"'{p}' is not a readable .npz file (truncated or corrupt?): {exc}") from exc
     return _select_columns(_as_2d_float(A, p, what=f"array {key!r}"), columns, p)
+
+
+def _is_bag_path(path: PathLike) -> bool:
+    p = Path(path).expanduser()
+    if p.is_dir():
+        return (p / "metadata.yaml").is_file()
+    return p.suffix.lower() in (".bag", ".mcap")
+
+
+def _load_bag(
+    path: PathLike,
+    *,
+    columns: ColumnSpec,
+    key: Optional[str],
+    text_only: Dict[str, Any],
+    topic: Optional[str],
+    frame: Optional[str],
+    field: Optional[str],
+    joints: Optional[Sequence[str]],
+) -> np.ndarray:
+    from .bags import read_bag
+
+    p = Path(path).expanduser()
+    given = [k for k, v in text_only.items() if v is not None]
+    if given:
+        raise ValueError(f"'{p}': {', '.join(given)} only apply to text files, not robot recordings.")
+    if key is not None:
+        raise ValueError(f"'{p}': key does not apply to robot recordings; choose what to read with field=... (and topic=...).")
+    s = read_bag(p, topic, field, frame, joints=joints)
+    return _select_columns(_as_2d_float(s.values, p, what=f"topic {s.topic!r}"), columns, p, list(s.columns))
 
 
 def save(

@@ -7,7 +7,7 @@
 
 use std::fmt;
 use std::str::FromStr;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use ndarray::{ArrayView2, CowArray, Ix2};
 use rayon::prelude::*;
@@ -120,7 +120,8 @@ pub(crate) fn fft_block(v_len: usize, u_lens: &[usize], d: usize) -> (usize, f64
         let per_block = (d as f64 + m) * FFT_NS * nf * nf.log2()
             + m * d as f64 * (nf / 2.0 + 1.0) * CMUL_NS
             + m * nf * POST_NS;
-        let cost = blocks * per_block;
+        // Plus the sub-tasks' own spectra, once per call.
+        let cost = blocks * per_block + m * d as f64 * FFT_NS * nf * nf.log2();
         if cost < best.1 {
             best = (n, cost);
         }
@@ -210,9 +211,7 @@ fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec
     let h = n / 2 + 1;
     let step = n - t_max + 1;
 
-    let mut planner = RealFftPlanner::<f64>::new();
-    let r2c = planner.plan_fft_forward(n);
-    let c2r = planner.plan_fft_inverse(n);
+    let (r2c, c2r) = plans(n);
 
     // Conjugated spectra of every sub-task and dimension: correlation is conj(U)·V.
     let spectra: Vec<Vec<Complex<f64>>> = subs
@@ -282,6 +281,20 @@ fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec
         },
     );
     curves
+}
+
+/// Forward and inverse plans of size `n`, made once per process and size (planning computes
+/// twiddle factors, which costs as much as several transforms).
+fn plans(n: usize) -> (Arc<dyn RealToComplex<f64>>, Arc<dyn ComplexToReal<f64>>) {
+    static PLANNER: OnceLock<Mutex<RealFftPlanner<f64>>> = OnceLock::new();
+    let planner = PLANNER.get_or_init(|| Mutex::new(RealFftPlanner::new()));
+    // A poisoned lock only means another thread panicked while planning; the planner's
+    // cache is still valid, and a fresh planner would do as well.
+    let mut guard = match planner.lock() {
+        Ok(g) => g,
+        Err(poisoned) => poisoned.into_inner(),
+    };
+    (guard.plan_fft_forward(n), guard.plan_fft_inverse(n))
 }
 
 /// The FFT plans shared by every block.

@@ -35,6 +35,7 @@ mod error;
 mod metric;
 mod score;
 mod segment;
+mod stream;
 
 pub use assign::{fill, fill_curves, gaps, gaps_curves, Mode, UNLABELLED};
 pub use correlate::Method;
@@ -42,3 +43,4 @@ pub use error::{Error, Input, Result};
 pub use metric::Metric;
 pub use score::{score_matrix, score_rows};
 pub use segment::{result_bytes, segments, similarity, validate, Segment, Segmentation, Segmenter};
+pub use stream::{Detection, StreamSegmenter};

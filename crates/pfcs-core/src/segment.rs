@@ -52,9 +52,10 @@ pub struct Segmentation {
 }
 
 impl Segmentation {
-    /// `Q`, `T x M`: per sample and sub-task the best covering window's similarity.
-    pub fn scores(&self) -> Array2<f64> {
-        score_matrix(&self.curve_slices(), self.labels.len()).unwrap_or_default()
+    /// `Q`, `T x M`: per sample and sub-task the best covering window's similarity
+    /// ([`Error::TooLarge`] if it cannot be allocated).
+    pub fn scores(&self) -> Result<Array2<f64>> {
+        score_matrix(&self.curve_slices(), self.labels.len())
     }
 
     /// The labels as runs, in time order, covering every sample.

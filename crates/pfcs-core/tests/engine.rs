@@ -82,7 +82,7 @@ fn results_do_not_depend_on_thread_count() {
             let (a, b, c) = (run(1), run(2), run(3));
             assert_eq!(a.labels, b.labels);
             assert_eq!(a.labels, c.labels);
-            let bits = |s: &pfcs_core::Segmentation| s.scores().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            let bits = |s: &pfcs_core::Segmentation| s.scores().unwrap().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&a), bits(&b), "{metric} {mode}");
             assert_eq!(bits(&a), bits(&c), "{metric} {mode}");
         }

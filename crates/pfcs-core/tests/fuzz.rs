@@ -84,7 +84,7 @@ fn check_ok(seg: &pfcs_core::Segmentation, mode: Mode, t: usize, lens: &[usize])
     let m = lens.len();
     prop_assert_eq!(seg.labels.len(), t);
     prop_assert!(seg.labels.iter().all(|&l| l >= UNLABELLED && l < m as i64), "labels {:?}", seg.labels);
-    let scores = seg.scores();
+    let scores = seg.scores().unwrap();
     prop_assert_eq!(scores.dim(), (t, m));
     prop_assert!(scores.iter().all(|v| v.is_finite()), "Q not finite: {:?}", scores);
     prop_assert_eq!(seg.curves.len(), m);
