@@ -5,15 +5,22 @@
 """
 
 from ._pfcs import __version__
+from . import evaluate, io, preprocess
+from .batch import BatchResult, segment_many
 from .segment import METHODS, METRICS, MODES, Segment, Segmentation, segment, similarity
 
 __all__ = [
+    "BatchResult",
     "METHODS",
     "METRICS",
     "MODES",
     "Segment",
     "Segmentation",
     "__version__",
+    "evaluate",
+    "io",
+    "preprocess",
     "segment",
+    "segment_many",
     "similarity",
 ]

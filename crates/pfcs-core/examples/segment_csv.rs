@@ -217,7 +217,7 @@ fn run(args: &Args) -> Result<String, String> {
             let _ = writeln!(
                 out,
                 "{n:>4}  {:<12} {:>8} {:>8} {:>8} {:>14.6} {:>12}",
-                names[det.subtask], det.start, det.stop, det.stop - det.start, det.score, at
+                names[det.subtask], det.start, det.stop, det.stop - det.start, det.score + 0.0, at
             );
         }
         if let Some(starts) = &args.truth {

@@ -66,9 +66,27 @@
 //! plate 1730996323, napkin 1730996415, cup 1730996653, fork 1730996760, spoon 1730996917),
 //! every sample pushed, then `finish`; "agreement" is the share of samples with the same
 //! label (unlabelled counts as a label), "accuracy" is against the published ground truth.
-//! Produced by `examples/segment_csv.rs --compare --truth 0,1125,2591,3986,5666`:
+//! Produced by `examples/segment_csv.rs --metric M --compare --truth 0,1125,2591,3986,5666`:
 //!
-//! COMPARISON_TABLE
+//! | metric | offline gaps (start..stop) | stream detections (start..stop, reported at) | label agreement | IoU plate / napkin / cup / fork / spoon | accuracy gaps → stream |
+//! |---|---|---|---|---|---|
+//! | COS | plate 40..848, napkin 848..4017, cup 4017..4073, fork 4073..5739, spoon 5739..7338 | napkin 848..4017 (sample 7184), fork 4073..5739 (finish), cup 5957..7338 (finish) | 66.43% | 0 / 1.000 / 0 / 1.000 / 0 | 74.49% → 41.69% |
+//! | SSE | plate 46..1053, napkin 1053..1511, spoon 1511..2877, cup 2877..4258, fork 4258..5924 | plate 46..1053 (sample 4220), cup 2877..4258 (finish), cup 5957..7338 (finish) | 33.62% | 1.000 / 0 / 0.500 / 0 / 0 | 53.28% → 28.84% |
+//! | CCS | plate 1282..1283, spoon 1283..1284, napkin 1284..4453, fork 4453..6119, cup 6119..7338 | napkin 1284..4453, fork 5672..7338 (both at finish) | 66.75% | 0 / 1.000 / 0 / 0.155 / 0 | 34.34% → 17.81% |
+//!
+//! Where the stream detects a window, it is the one gaps placed first or a window gaps placed
+//! whole (COS napkin and fork, SSE plate and cup, CCS napkin: identical samples). The
+//! difference is the rest: gaps fits plate and spoon (COS) or napkin, spoon and fork (SSE)
+//! into the space the first placements leave, **truncated** (COS plate keeps 808 of its 1007
+//! samples, spoon 1599 of 1629); the stream keeps whole windows only, and every window of
+//! those sub-tasks overlaps a higher-scoring window of another sub-task, so none is a local
+//! maximum (COS, CCS: the napkin template has 3169 samples, more than twice its true
+//! segment, and these scores grow with length; SSE: the shorter plate and cup templates,
+//! whose errors are summed over fewer samples). The end of the recording has no room for a
+//! whole spoon window after fork (COS), and the stream detects cup there instead (COS), or a
+//! second cup (SSE: a repeat, which gaps cannot make). Latency on this task: at most 3168
+//! samples (70 s at 45 Hz); most detections come at `finish` because the recording ends
+//! less than `T_max` samples after them.
 //!
 //! The stream's score curves equal the offline ones, so all differences come from the
 //! assignment rule above.

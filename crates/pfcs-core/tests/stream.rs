@@ -123,7 +123,7 @@ fn sub_tasks_placed_at_known_positions_are_found_exactly() {
         pieces.push(ys[i].clone());
         expect.push((i, at, at + ys[i].nrows()));
         at += ys[i].nrows();
-        let gap = 31 + 7 * p;
+        let gap = 17 + 7 * p; // shorter than every sub-task: no room for a detection in between
         pieces.push(filler(gap, 10 + p as u64));
         at += gap;
     }
