@@ -33,6 +33,10 @@ struct Table {
     lines: Vec<usize>,
 }
 
+/// Stream labels, detections with the sample whose push returned them (`T`: finish), and
+/// the latency bound.
+type Streamed = (Vec<i64>, Vec<(pfcs_core::Detection, usize)>, usize);
+
 struct Args {
     demo: String,
     subtasks: Vec<(String, String)>,
@@ -192,7 +196,7 @@ fn run(args: &Args) -> Result<String, String> {
         let seg = Segmenter { metric: args.metric, mode, method: args.method, memory_limit: None };
         Ok(seg.segment(demo.data.view(), &views).map_err(why)?.labels.to_vec())
     };
-    let streamed = || -> Result<(Vec<i64>, Vec<(pfcs_core::Detection, usize)>, usize), String> {
+    let streamed = || -> Result<Streamed, String> {
         let mut s = StreamSegmenter::new(subs.iter().map(|s| s.data.clone()).collect(), args.metric).map_err(why)?;
         let mut found = Vec::new();
         for (k, row) in demo.data.rows().into_iter().enumerate() {
