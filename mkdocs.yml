@@ -1,0 +1,88 @@
+site_name: pfcs
+site_description: Parameter-free segmentation of robot demonstrations by similarity correlation
+repo_name: pfcs
+docs_dir: docs
+strict: true
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+  palette:
+    - scheme: default
+      primary: indigo
+      toggle:
+        icon: material/weather-night
+        name: Dark mode
+    - scheme: slate
+      primary: indigo
+      toggle:
+        icon: material/weather-sunny
+        name: Light mode
+  # no Google Fonts: the site (and the build) needs no network
+  font: false
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - The method: method.md
+  - Command line: cli.md
+  - API reference: api.md
+  - Reproducing the paper: reproduction.md
+  - Benchmarks: benchmarks.md
+  - Internals:
+      - Architecture: architecture.md
+      - Numerics: numerics.md
+      - Recordings and data sets at scale: ecosystem.md
+
+markdown_extensions:
+  - admonition
+  - attr_list
+  - def_list
+  - footnotes
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.superfences
+  - pymdownx.highlight:
+      anchor_linenums: true
+  - pymdownx.inlinehilite
+  - pymdownx.arithmatex:
+      generic: true
+
+# Math is typeset in the browser by MathJax (docs/js/mathjax-config.js configures it).
+# Nothing is fetched at build time; a reader's browser loads MathJax from the CDN below.
+# Without it (offline) the LaTeX source stays readable as \( ... \) / \[ ... \].
+extra_javascript:
+  - js/mathjax-config.js
+  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [python]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_symbol_type_heading: true
+            show_signature_annotations: true
+            separate_signature: true
+            members_order: source
+            merge_init_into_class: true
+            filters: ["!^_"]
+            heading_level: 2
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
