@@ -3,6 +3,10 @@ site_description: Parameter-free segmentation of robot demonstrations by similar
 repo_name: pfcs
 docs_dir: docs
 strict: true
+# the griffe extension used by the build is not a page
+exclude_docs: |
+  griffe_sphinx_roles.py
+  __pycache__/
 
 theme:
   name: material
@@ -69,6 +73,8 @@ plugins:
         python:
           paths: [python]
           options:
+            extensions:
+              - docs/griffe_sphinx_roles.py:SphinxRoles
             docstring_style: numpy
             show_source: false
             show_root_heading: true
