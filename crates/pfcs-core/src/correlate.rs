@@ -62,11 +62,15 @@ impl FromStr for Method {
     }
 }
 
-// Cost model, in nanoseconds on one core (measured with `cargo bench -p pfcs-core`): one
-// multiply-add of the direct sum, one `n log2 n` unit of a real FFT, one complex
-// multiply-add in the spectrum, one output sample of the post-processing.
-const DIRECT_NS: f64 = 0.12;
+// Cost model, in nanoseconds on one core, fitted to `pfcs.similarity` timings over
+// T = 2e4..2e5, d = 1..7, t = 2..128 (`python benches/harness.py --quick` checks it): one
+// multiply-add of the direct sum and the fixed cost of one direct output; one `n log2 n`
+// unit of a real FFT and the fixed cost of one transform call; one complex multiply-add in
+// the spectrum; one output sample of the FFT path's post-processing.
+const DIRECT_NS: f64 = 0.28;
+const DIRECT_OUT_NS: f64 = 4.0;
 const FFT_NS: f64 = 0.45;
+const CALL_NS: f64 = 300.0;
 const CMUL_NS: f64 = 0.9;
 const POST_NS: f64 = 1.5;
 
@@ -100,7 +104,7 @@ pub(crate) fn curves(
 
 /// Predicted time of the direct method, in nanoseconds.
 pub(crate) fn direct_cost(v_len: usize, u_lens: &[usize], d: usize) -> f64 {
-    u_lens.iter().map(|&t| (v_len - t + 1) as f64 * (t * d) as f64 * DIRECT_NS).sum()
+    u_lens.iter().map(|&t| (v_len - t + 1) as f64 * (DIRECT_OUT_NS + (t * d) as f64 * DIRECT_NS)).sum()
 }
 
 /// The FFT block size with the least predicted time, and that time in nanoseconds.
@@ -117,7 +121,7 @@ pub(crate) fn fft_block(v_len: usize, u_lens: &[usize], d: usize) -> (usize, f64
         let step = n - t_max + 1;
         let blocks = outputs.div_ceil(step) as f64;
         let nf = n as f64;
-        let per_block = (d as f64 + m) * FFT_NS * nf * nf.log2()
+        let per_block = (d as f64 + m) * (FFT_NS * nf * nf.log2() + CALL_NS)
             + m * d as f64 * (nf / 2.0 + 1.0) * CMUL_NS
             + m * nf * POST_NS;
         // Plus the sub-tasks' own spectra, once per call.
