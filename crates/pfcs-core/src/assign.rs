@@ -106,22 +106,8 @@ pub fn gaps(q: ArrayView2<f64>, lengths: &[usize]) -> Result<Array1<i64>> {
     let mut z = vec![UNLABELLED; t];
     let mut best: Vec<Option<(f64, usize)>> =
         (0..m).into_par_iter().map(|i| best_free_row(q, i, &z)).collect();
-    loop {
-        // The first column holding the largest remaining value.
-        let mut pick: Option<(usize, f64, usize)> = None;
-        for (i, b) in best.iter().enumerate() {
-            if let Some((v, j)) = *b {
-                if v > f64::NEG_INFINITY && pick.is_none_or(|(_, pv, _)| v > pv) {
-                    pick = Some((i, v, j));
-                }
-            }
-        }
-        let Some((i, _, j)) = pick else { break };
-        let mut k = 0;
-        while j + k < t && k < lengths[i] && z[j + k] == UNLABELLED {
-            z[j + k] = i as i64;
-            k += 1;
-        }
+    while let Some((i, j)) = pick(&best) {
+        let k = place(&mut z, i, j, lengths[i]);
         best[i] = None;
         let taken = j..j + k;
         let stale: Vec<usize> = (0..m)
@@ -133,6 +119,30 @@ pub fn gaps(q: ArrayView2<f64>, lengths: &[usize]) -> Result<Array1<i64>> {
         }
     }
     Ok(Array1::from(z))
+}
+
+/// Algorithm 1's choice: the first column holding the largest remaining value, and its row.
+fn pick(best: &[Option<(f64, usize)>]) -> Option<(usize, usize)> {
+    let mut pick: Option<(usize, f64, usize)> = None;
+    for (i, b) in best.iter().enumerate() {
+        if let Some((v, j)) = *b {
+            if v > f64::NEG_INFINITY && pick.is_none_or(|(_, pv, _)| v > pv) {
+                pick = Some((i, v, j));
+            }
+        }
+    }
+    pick.map(|(i, _, j)| (i, j))
+}
+
+/// Labels up to `len` free samples from `j` with `i`, stopping at the first taken one;
+/// returns how many.
+fn place(z: &mut [i64], i: usize, j: usize, len: usize) -> usize {
+    let mut k = 0;
+    while j + k < z.len() && k < len && z[j + k] == UNLABELLED {
+        z[j + k] = i as i64;
+        k += 1;
+    }
+    k
 }
 
 /// The largest value of column `c` over unlabelled rows, with its first row.
@@ -186,21 +196,8 @@ pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
     let mut next_free: Vec<usize> = (0..=t).collect();
     let mut best: Vec<Option<(f64, usize)>> =
         (0..m).into_par_iter().map(|i| best_free_window(curves[i], width[i], &next_free)).collect();
-    loop {
-        let mut pick: Option<(usize, f64, usize)> = None;
-        for (i, b) in best.iter().enumerate() {
-            if let Some((v, j)) = *b {
-                if v > f64::NEG_INFINITY && pick.is_none_or(|(_, pv, _)| v > pv) {
-                    pick = Some((i, v, j));
-                }
-            }
-        }
-        let Some((i, _, j)) = pick else { break };
-        let mut k = 0;
-        while j + k < t && k < width[i] && z[j + k] == UNLABELLED {
-            z[j + k] = i as i64;
-            k += 1;
-        }
+    while let Some((i, j)) = pick(&best) {
+        let k = place(&mut z, i, j, width[i]);
         for r in (0..j + k).rev() {
             let nf = if z[r] == UNLABELLED { r } else { next_free[r + 1] };
             if r < j && nf == next_free[r] {

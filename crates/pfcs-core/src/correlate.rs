@@ -176,7 +176,7 @@ fn flat<'a>(a: &'a CowArray<f64, Ix2>) -> std::borrow::Cow<'a, [f64]> {
 
 /// `Σ_p SIM` over a flattened window, in eight fixed lanes (vectorisable, deterministic).
 #[inline]
-fn window_sum(metric: Metric, u: &[f64], v: &[f64]) -> f64 {
+pub(crate) fn window_sum(metric: Metric, u: &[f64], v: &[f64]) -> f64 {
     let mut lanes = [0.0f64; 8];
     let (uc, vc) = (u.chunks_exact(8), v.chunks_exact(8));
     let (ur, vr) = (uc.remainder(), vc.remainder());

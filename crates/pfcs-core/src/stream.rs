@@ -95,6 +95,7 @@ use std::collections::VecDeque;
 
 use ndarray::Array2;
 
+use crate::correlate::window_sum;
 use crate::error::{Error, Input, Result};
 use crate::metric::{unit_tangent, unit_tangents, Metric};
 
@@ -408,32 +409,3 @@ impl StreamSegmenter {
     }
 }
 
-/// `Σ_p SIM` over a flattened window, in eight fixed lanes: the same sum, in the same order,
-/// as the crate's direct correlation, so streamed scores equal `Method::Direct` exactly.
-#[inline]
-fn window_sum(metric: Metric, u: &[f64], v: &[f64]) -> f64 {
-    let mut lanes = [0.0f64; 8];
-    let (uc, vc) = (u.chunks_exact(8), v.chunks_exact(8));
-    let (ur, vr) = (uc.remainder(), vc.remainder());
-    match metric {
-        Metric::Sse => {
-            for (a, b) in uc.zip(vc) {
-                for l in 0..8 {
-                    let e = a[l] - b[l];
-                    lanes[l] += e * e;
-                }
-            }
-            let tail: f64 = ur.iter().zip(vr).map(|(a, b)| (a - b) * (a - b)).sum();
-            -(lanes.iter().sum::<f64>() + tail)
-        }
-        Metric::Ccs | Metric::Cos => {
-            for (a, b) in uc.zip(vc) {
-                for l in 0..8 {
-                    lanes[l] += a[l] * b[l];
-                }
-            }
-            let tail: f64 = ur.iter().zip(vr).map(|(a, b)| a * b).sum();
-            lanes.iter().sum::<f64>() + tail
-        }
-    }
-}
