@@ -145,3 +145,18 @@ def test_threads_give_the_same_results_as_serial_calls():
         parallel = list(pool.map(lambda a: pfcs.segment(a[0], [a[1], a[0][3000:3300]], metric="cos", mode="gaps").labels, zip(demos, subs)))
     for a, b in zip(serial, parallel):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("metric", ["ccs", "sse", "cos"])
+def test_labels_only_equals_segment(metric):
+    # Long enough for several pieces (the core works in pieces of 2**18 rows).
+    big = np.cumsum(np.random.default_rng(3).standard_normal((600_000, 3)), axis=0)
+    subs = {"a": big[1000:3000], "b": big[300_000:301_500], "c": big[500_000:500_050]}
+    want = pfcs.segment(big, subs, metric=metric).labels
+    got = pfcs.labels(big, subs, metric=metric)
+    assert got.dtype == np.int64
+    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(pfcs.labels(big[:5000], subs, metric=metric, mode="gaps"),
+                                  pfcs.segment(big[:5000], subs, metric=metric, mode="gaps").labels)
+    with pytest.raises(ValueError, match="'a'"):
+        pfcs.labels(big[:100], subs)

@@ -7,7 +7,7 @@
 from ._pfcs import __version__
 from . import evaluate, io, preprocess
 from .batch import BatchResult, segment_many
-from .segment import METHODS, METRICS, MODES, Segment, Segmentation, segment, similarity
+from .segment import METHODS, METRICS, MODES, Segment, Segmentation, labels, segment, similarity
 
 __all__ = [
     "BatchResult",
@@ -19,6 +19,7 @@ __all__ = [
     "__version__",
     "evaluate",
     "io",
+    "labels",
     "preprocess",
     "segment",
     "segment_many",

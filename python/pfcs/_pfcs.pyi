@@ -31,3 +31,11 @@ def segment(
     list[tuple[int, int, int, float]],
 ]: ...
 def score_matrix(curves: list[npt.NDArray[np.float64]], demo_len: int) -> npt.NDArray[np.float64]: ...
+def labels(
+    demo: npt.NDArray[np.float64],
+    subtasks: list[npt.NDArray[np.float64]],
+    names: Optional[list[str]],
+    metric: str,
+    mode: str,
+    method: str,
+) -> npt.NDArray[np.int64]: ...

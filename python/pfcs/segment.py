@@ -223,3 +223,34 @@ def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method
     method = _choice(method, METHODS, "method")
     x, y = as_matrix(demo, "the demonstration"), as_matrix(template, "the sub-task")
     return _pfcs.similarity(x, y, metric, method, _physical_memory())
+
+
+def labels(
+    demo: ArrayLike,
+    subtasks: Subtasks,
+    metric: str = "cos",
+    mode: str = "fill",
+    method: str = "auto",
+) -> np.ndarray:
+    """Only the labels of :func:`segment`, for recordings too long to keep curves and scores.
+
+    With ``mode="fill"`` the curves are computed piece by piece and dropped, so memory beyond
+    the input is about ``8 T`` bytes plus a fixed amount per sub-task; the labels are exactly
+    those of :func:`segment`. ``mode="gaps"`` needs every curve at once (a sub-task may be
+    placed anywhere) and costs what :func:`segment` costs.
+
+    Examples
+    --------
+    >>> import numpy as np, pfcs
+    >>> t = np.linspace(0, 1, 50)
+    >>> right, up = np.c_[t, 0 * t], np.c_[0 * t, t]
+    >>> z = pfcs.labels(np.r_[right, up + right[-1]], [right, up])
+    >>> bool((z[:50] == 0).all() and (z[50:] == 1).all())
+    True
+    """
+    metric = _choice(metric, METRICS, "metric")
+    mode = _choice(mode, MODES, "mode")
+    method = _choice(method, METHODS, "method")
+    x = as_matrix(demo, "the demonstration")
+    names, ys, named = _subtask_arrays(subtasks)
+    return _pfcs.labels(x, ys, list(names) if named else None, metric, mode, method)

@@ -164,13 +164,23 @@ const ROWS: usize = 1 << 14;
 /// keeps a running best over the sub-tasks, in order, so ties go to the lowest index.
 pub fn fill_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
     check_curves(curves, demo_len)?;
+    let widths: Vec<usize> = curves.iter().map(|c| demo_len - c.len() + 1).collect();
     let mut z = Array1::from_elem(demo_len, UNLABELLED);
-    z.axis_chunks_iter_mut(Axis(0), ROWS).into_par_iter().enumerate().for_each(|(c, mut out)| {
-        let first = c * ROWS;
+    fill_rows(curves, &widths, 0, z.view_mut());
+    Ok(z)
+}
+
+/// Labels rows `first .. first + out.len()` of the curves' score matrix into `out` by a
+/// running best over the sub-tasks in order (ties to the lowest index). `curves[i]` may be
+/// a piece of sub-task `i`'s curve covering the windows those rows need; `widths[i]` is its
+/// length in samples.
+pub(crate) fn fill_rows(curves: &[&[f64]], widths: &[usize], first: usize, mut out: ndarray::ArrayViewMut1<i64>) {
+    out.axis_chunks_iter_mut(Axis(0), ROWS).into_par_iter().enumerate().for_each(|(c, mut out)| {
+        let start = first + c * ROWS;
         let mut best = Array1::from_elem(out.len(), f64::NEG_INFINITY);
         let mut col = Array1::zeros(out.len());
-        for (i, curve) in curves.iter().enumerate() {
-            covering_max(curve, demo_len - curve.len() + 1, first, col.view_mut());
+        for (i, (curve, &width)) in curves.iter().zip(widths).enumerate() {
+            covering_max(curve, width, start, col.view_mut());
             for ((z, b), &v) in out.iter_mut().zip(best.iter_mut()).zip(col.iter()) {
                 if v > *b || *z == UNLABELLED {
                     *b = v;
@@ -179,7 +189,6 @@ pub fn fill_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
             }
         }
     });
-    Ok(z)
 }
 
 /// [`gaps`] of `score_matrix(curves, demo_len)`, without storing `Q`.

@@ -15,7 +15,7 @@ use realfft::num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 
 use crate::error::{Error, Result};
-use crate::metric::{unit_tangents, Correlated, Metric};
+use crate::metric::{unit_tangents, Correlated, Metric, Shift};
 
 /// How similarity curves are computed. Both methods give the same numbers to rounding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -81,24 +81,62 @@ pub(crate) fn curves(
     ys: &[ArrayView2<f64>],
     method: Method,
 ) -> Vec<Vec<f64>> {
-    let d = x.ncols();
-    let v_len = metric.transformed_len(x.nrows());
-    let u_lens: Vec<usize> = ys.iter().map(|y| metric.transformed_len(y.nrows())).collect();
-    let method = match method {
-        Method::Auto => {
-            let direct = direct_cost(v_len, &u_lens, d);
-            let (_, fft) = fft_block(v_len, &u_lens, d);
-            if direct <= fft {
-                Method::Direct
-            } else {
-                Method::Fft
-            }
+    let c = Correlator::new(metric, x, ys, method);
+    c.compute(0..c.longest())
+}
+
+/// One call's correlation set-up, so that curves can be computed piece by piece (the
+/// labels-only path) with exactly the numbers of the whole computation.
+pub(crate) struct Correlator<'a> {
+    metric: Metric,
+    x: ArrayView2<'a, f64>,
+    ys: &'a [ArrayView2<'a, f64>],
+    /// Curve length of each sub-task.
+    lens: Vec<usize>,
+    fft: Option<FftSetup>,
+}
+
+/// What the FFT path shares between blocks.
+struct FftSetup {
+    shift: Shift,
+    subs: Vec<Correlated>,
+    spectra: Vec<Vec<Complex<f64>>>,
+    kernel: BlockKernel,
+    step: usize,
+}
+
+impl<'a> Correlator<'a> {
+    pub(crate) fn new(metric: Metric, x: ArrayView2<'a, f64>, ys: &'a [ArrayView2<'a, f64>], method: Method) -> Self {
+        let d = x.ncols();
+        let v_len = metric.transformed_len(x.nrows());
+        let u_lens: Vec<usize> = ys.iter().map(|y| metric.transformed_len(y.nrows())).collect();
+        let lens = u_lens.iter().map(|&t| v_len - t + 1).collect();
+        let use_fft = match method {
+            Method::Auto => fft_block(v_len, &u_lens, d).1 < direct_cost(v_len, &u_lens, d),
+            m => m == Method::Fft,
+        };
+        let fft = use_fft.then(|| FftSetup::new(metric, x, ys));
+        Correlator { metric, x, ys, lens, fft }
+    }
+
+    /// The longest curve.
+    pub(crate) fn longest(&self) -> usize {
+        self.lens.iter().copied().max().unwrap_or(0)
+    }
+
+    /// Offsets where a piece may start: pieces aligned to FFT blocks give the same numbers
+    /// as the whole curve.
+    pub(crate) fn unit(&self) -> usize {
+        self.fft.as_ref().map_or(1, |f| f.step)
+    }
+
+    /// Every curve at offsets `range` (each clipped to its own length; `range.start` a
+    /// multiple of [`Correlator::unit`]).
+    pub(crate) fn compute(&self, range: std::ops::Range<usize>) -> Vec<Vec<f64>> {
+        match &self.fft {
+            Some(f) => f.compute(self.metric, self.x, &self.lens, range),
+            None => direct_curves(self.metric, self.x, self.ys, range),
         }
-        m => m,
-    };
-    match method {
-        Method::Direct => direct_curves(metric, x, ys),
-        _ => fft_curves(metric, x, ys),
     }
 }
 
@@ -134,21 +172,28 @@ pub(crate) fn fft_block(v_len: usize, u_lens: &[usize], d: usize) -> (usize, f64
     best
 }
 
-/// The definition: every offset, every term.
-fn direct_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec<Vec<f64>> {
+/// The definition: every offset in `range`, every term. Only the rows those windows touch
+/// are prepared, so a piece costs what it covers and has the whole computation's numbers.
+fn direct_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>], range: std::ops::Range<usize>) -> Vec<Vec<f64>> {
     let d = x.ncols();
-    let prepare = |a| prepared(metric, a);
-    let v = prepare(x);
+    let t = x.nrows();
+    let t_max = ys.iter().map(|y| y.nrows()).max().unwrap_or(1);
+    // Windows at offsets lo..hi read samples lo .. hi + t_i - 1 (COS: one more for the
+    // last tangent, which the sample count already includes).
+    let rows = range.start.min(t)..(range.end + t_max - 1).min(t);
+    let v = prepared(metric, x.slice(ndarray::s![rows.clone(), ..]));
     let v_flat = flat(&v);
     ys.iter()
         .map(|y| {
-            let u = prepare(*y);
+            let u = prepared(metric, *y);
             let u_flat = flat(&u);
             let width = u_flat.len();
-            let mut out = vec![0.0; v.nrows() - u.nrows() + 1];
+            let len = t - y.nrows() + 1;
+            let (lo, hi) = (range.start.min(len), range.end.min(len));
+            let mut out = vec![0.0; hi - lo];
             out.par_chunks_mut(4096).enumerate().for_each(|(c, chunk)| {
                 for (q, o) in chunk.iter_mut().enumerate() {
-                    let n = (c * 4096 + q) * d;
+                    let n = (lo - rows.start + c * 4096 + q) * d;
                     *o = window_sum(metric, &u_flat, &v_flat[n..n + width]);
                 }
             });
@@ -203,88 +248,104 @@ pub(crate) fn window_sum(metric: Metric, u: &[f64], v: &[f64]) -> f64 {
     }
 }
 
-/// Overlap-save FFT correlation of every sub-task, sharing the demonstration's spectra.
-fn fft_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec<Vec<f64>> {
-    let d = x.ncols();
-    let shift = metric.shift(x, ys);
-    let subs: Vec<Correlated> = ys.par_iter().map(|y| metric.correlated(*y, &shift)).collect();
-    let v_len = metric.transformed_len(x.nrows());
-    let u_lens: Vec<usize> = subs.iter().map(|s| s.u.nrows()).collect();
-    let t_max = u_lens.iter().copied().max().unwrap_or(1);
-    let (n, _) = fft_block(v_len, &u_lens, d);
-    let h = n / 2 + 1;
-    let step = n - t_max + 1;
-
-    let (r2c, c2r) = plans(n);
-
-    // Conjugated spectra of every sub-task and dimension: correlation is conj(U)·V.
-    let spectra: Vec<Vec<Complex<f64>>> = subs
-        .par_iter()
-        .map(|s| {
-            let mut out = vec![Complex::default(); d * h];
-            let mut buf = vec![0.0; n];
-            let mut scratch = r2c.make_scratch_vec();
-            for j in 0..d {
-                buf.iter_mut().for_each(|b| *b = 0.0);
-                buf.iter_mut().zip(s.u.column(j)).for_each(|(b, &v)| *b = v);
-                let dst = &mut out[j * h..(j + 1) * h];
-                let _ = r2c.process_with_scratch(&mut buf, dst, &mut scratch);
-                dst.iter_mut().for_each(|c| *c = c.conj());
-            }
-            out
-        })
-        .collect();
-
-    let mut curves: Vec<Vec<f64>> = u_lens.iter().map(|&t| vec![0.0; v_len - t + 1]).collect();
-    let blocks = curves.iter().map(Vec::len).max().unwrap_or(0).div_ceil(step);
-    let mut work: Vec<Vec<(usize, &mut [f64])>> = (0..blocks).map(|_| Vec::new()).collect();
-    for (i, curve) in curves.iter_mut().enumerate() {
-        for (b, chunk) in curve.chunks_mut(step).enumerate() {
-            work[b].push((i, chunk));
-        }
+impl FftSetup {
+    /// Shift, sub-task spectra and plans for overlap-save blocks sized to the sub-tasks.
+    fn new(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Self {
+        let d = x.ncols();
+        let shift = metric.shift(x, ys);
+        let subs: Vec<Correlated> = ys.par_iter().map(|y| metric.correlated(*y, &shift)).collect();
+        let v_len = metric.transformed_len(x.nrows());
+        let u_lens: Vec<usize> = subs.iter().map(|s| s.u.nrows()).collect();
+        let t_max = u_lens.iter().copied().max().unwrap_or(1);
+        let (n, _) = fft_block(v_len, &u_lens, d);
+        let h = n / 2 + 1;
+        let (r2c, c2r) = plans(n);
+        // Conjugated spectra of every sub-task and dimension: correlation is conj(U)·V.
+        let spectra: Vec<Vec<Complex<f64>>> = subs
+            .par_iter()
+            .map(|s| {
+                let mut out = vec![Complex::default(); d * h];
+                let mut buf = vec![0.0; n];
+                let mut scratch = r2c.make_scratch_vec();
+                for j in 0..d {
+                    buf.iter_mut().for_each(|b| *b = 0.0);
+                    buf.iter_mut().zip(s.u.column(j)).for_each(|(b, &v)| *b = v);
+                    let dst = &mut out[j * h..(j + 1) * h];
+                    let _ = r2c.process_with_scratch(&mut buf, dst, &mut scratch);
+                    dst.iter_mut().for_each(|c| *c = c.conj());
+                }
+                out
+            })
+            .collect();
+        FftSetup { shift, subs, spectra, kernel: BlockKernel { r2c, c2r, n, d }, step: n - t_max + 1 }
     }
 
-    let needs_energy = subs.iter().any(|s| s.energy);
-    let kernel = BlockKernel { r2c: r2c.clone(), c2r: c2r.clone(), n, d };
-    work.into_par_iter().enumerate().for_each_init(
-        || kernel.scratch(),
-        |scr, (b, outputs)| {
-            let start = b * step;
-            let len = n.min(v_len - start);
-            scr.cols.iter_mut().for_each(|v| *v = 0.0);
-            metric.fill_columns(x, &shift, start, len, &mut scr.cols, n);
-            kernel.forward(scr);
-            if needs_energy {
-                // Compensated prefix sums of ‖v_k‖² over the block, shared by every sub-task:
-                // a window's energy is (hi[b] - hi[a]) + (lo[b] - lo[a]), without drift.
-                let mut sum = NeumaierSum::default();
-                for k in 0..n {
-                    let e: f64 = (0..d).map(|j| scr.cols[j * n + k].powi(2)).sum();
-                    sum.add(e);
-                    scr.energy_hi[k + 1] = sum.sum;
-                    scr.energy_lo[k + 1] = sum.comp;
-                }
+    /// Overlap-save over the blocks covering `range`: block `b` always covers offsets
+    /// `b·step .. (b+1)·step`, so a piece has the whole computation's numbers.
+    fn compute(&self, metric: Metric, x: ArrayView2<f64>, lens: &[usize], range: std::ops::Range<usize>) -> Vec<Vec<f64>> {
+        let (n, d, step) = (self.kernel.n, self.kernel.d, self.step);
+        let v_len = metric.transformed_len(x.nrows());
+        let first_block = range.start / step;
+        let origin = first_block * step;
+        let mut curves: Vec<Vec<f64>> =
+            lens.iter().map(|&l| vec![0.0; range.end.min(l).saturating_sub(range.start.min(l))]).collect();
+        let blocks = curves.iter().map(Vec::len).max().unwrap_or(0).div_ceil(step) + 1;
+        let mut work: Vec<Vec<(usize, usize, &mut [f64])>> = (0..blocks).map(|_| Vec::new()).collect();
+        for (i, curve) in curves.iter_mut().enumerate() {
+            // Split at block boundaries; remember where each piece starts in its block.
+            let mut rest: &mut [f64] = curve;
+            let mut at = range.start;
+            while !rest.is_empty() {
+                let b = at / step - first_block;
+                let take = ((at / step + 1) * step - at).min(rest.len());
+                let (head, tail) = std::mem::take(&mut rest).split_at_mut(take);
+                work[b].push((i, at - (origin + b * step), head));
+                rest = tail;
+                at += take;
             }
-            for (i, out) in outputs {
-                let sub = &subs[i];
-                kernel.correlate(scr, &spectra[i]);
-                let scale = sub.scale / n as f64;
-                if sub.energy {
-                    let t = sub.u.nrows();
-                    let (hi, lo) = (&scr.energy_hi, &scr.energy_lo);
-                    for (q, o) in out.iter_mut().enumerate() {
-                        let w = (hi[q + t] - hi[q]) + (lo[q + t] - lo[q]);
-                        *o = (scale * scr.real[q] + sub.offset - w) * sub.unscale;
-                    }
-                } else {
-                    for (o, &r) in out.iter_mut().zip(&scr.real) {
-                        *o = (scale * r + sub.offset) * sub.unscale;
+        }
+        let needs_energy = self.subs.iter().any(|s| s.energy);
+        let kernel = &self.kernel;
+        work.into_par_iter().enumerate().filter(|(_, w)| !w.is_empty()).for_each_init(
+            || kernel.scratch(),
+            |scr, (b, outputs)| {
+                let start = origin + b * step;
+                let len = n.min(v_len - start);
+                scr.cols.iter_mut().for_each(|v| *v = 0.0);
+                metric.fill_columns(x, &self.shift, start, len, &mut scr.cols, n);
+                kernel.forward(scr);
+                if needs_energy {
+                    // Compensated prefix sums of ‖v_k‖² over the block, shared by every
+                    // sub-task: a window's energy is (hi[b] - hi[a]) + (lo[b] - lo[a]).
+                    let mut sum = NeumaierSum::default();
+                    for k in 0..n {
+                        let e: f64 = (0..d).map(|j| scr.cols[j * n + k].powi(2)).sum();
+                        sum.add(e);
+                        scr.energy_hi[k + 1] = sum.sum;
+                        scr.energy_lo[k + 1] = sum.comp;
                     }
                 }
-            }
-        },
-    );
-    curves
+                for (i, skip, out) in outputs {
+                    let sub = &self.subs[i];
+                    kernel.correlate(scr, &self.spectra[i]);
+                    let scale = sub.scale / n as f64;
+                    if sub.energy {
+                        let t = sub.u.nrows();
+                        let (hi, lo) = (&scr.energy_hi, &scr.energy_lo);
+                        for (q, o) in (skip..).zip(out.iter_mut()) {
+                            let w = (hi[q + t] - hi[q]) + (lo[q + t] - lo[q]);
+                            *o = (scale * scr.real[q] + sub.offset - w) * sub.unscale;
+                        }
+                    } else {
+                        for (o, &r) in out.iter_mut().zip(&scr.real[skip..]) {
+                            *o = (scale * r + sub.offset) * sub.unscale;
+                        }
+                    }
+                }
+            },
+        );
+        curves
+    }
 }
 
 /// Forward and inverse plans of size `n`, made once per process and size (planning computes

@@ -3,11 +3,14 @@
 use ndarray::{Array1, Array2, ArrayView1, ArrayView2, Axis};
 use rayon::prelude::*;
 
-use crate::assign::{fill_curves, gaps_curves, Mode, UNLABELLED};
-use crate::correlate::{curves, Method};
+use crate::assign::{fill_curves, fill_rows, gaps_curves, Mode, UNLABELLED};
+use crate::correlate::{curves, Correlator, Method};
 use crate::error::{Error, Input, Result};
 use crate::metric::Metric;
 use crate::score::score_matrix;
+
+/// Rows per piece of [`Segmenter::labels`].
+const PIECE_ROWS: usize = 1 << 18;
 
 /// The choices of a segmentation: the metric and the assignment mode are the method's only
 /// ones; `method` picks how curves are computed and changes nothing but rounding.
@@ -90,6 +93,41 @@ impl Segmenter {
             Mode::Gaps => gaps_curves(&views, demo.nrows())?,
         };
         Ok(Segmentation { labels, curves })
+    }
+
+    /// The labels alone, for demonstrations too long to keep curves or scores for.
+    ///
+    /// With [`Mode::Fill`] the curves are computed piece by piece, aligned so the numbers
+    /// are those of [`Segmenter::segment`] (the labels are identical), and memory beyond
+    /// the input is `O(T + M · piece)`. [`Mode::Gaps`] places sub-tasks anywhere in the
+    /// recording, so it needs every curve at once: it runs [`Segmenter::segment`].
+    pub fn labels(&self, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<Array1<i64>> {
+        if self.mode == Mode::Gaps {
+            return Ok(self.segment(demo, subtasks)?.labels);
+        }
+        check_shapes(self.metric, demo, subtasks)?;
+        check_values(demo, subtasks)?;
+        let t = demo.nrows();
+        let corr = Correlator::new(self.metric, demo, subtasks, self.method);
+        let widths: Vec<usize> = subtasks.iter().map(|y| y.nrows()).collect();
+        let w_max = widths.iter().copied().max().unwrap_or(1);
+        let unit = corr.unit();
+        // Rows per piece: a multiple of the block step, large against the sub-tasks.
+        let rows = (PIECE_ROWS.max(4 * w_max)).div_ceil(unit) * unit;
+        let mut labels = Array1::from_elem(t, UNLABELLED);
+        for a in (0..t).step_by(rows) {
+            let b = (a + rows).min(t);
+            let n0 = (a + 1).saturating_sub(w_max) / unit * unit;
+            let pieces = corr.compute(n0..b);
+            for (i, p) in pieces.iter().enumerate() {
+                if !p.iter().fold(true, |ok, v| ok & v.is_finite()) {
+                    return Err(Error::Overflow { subtask: i });
+                }
+            }
+            let views: Vec<&[f64]> = pieces.iter().map(|p| p.as_slice()).collect();
+            fill_rows(&views, &widths, a - n0, labels.slice_mut(ndarray::s![a..b]));
+        }
+        Ok(labels)
     }
 
     /// The similarity curve of every sub-task, validated like [`Segmenter::segment`].

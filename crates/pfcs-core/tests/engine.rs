@@ -171,3 +171,26 @@ fn strided_and_fortran_views_give_the_same_curves() {
         }
     }
 }
+
+#[test]
+fn labels_only_equals_the_full_segmentation() {
+    // Long enough for several pieces of the labels-only path, with sub-tasks of mixed length.
+    for (t, lens) in [(700_000usize, vec![3000usize, 1700, 40]), (600_000, vec![3, 5]), (5_000, vec![4_999, 2]), (30, vec![30, 7])] {
+        let x = Array2::from_shape_fn((t, 3), |(r, c)| ((r as f64) * 0.0011 * (c + 1) as f64).sin() + 1e-3 * ((r * 31 + c) % 97) as f64);
+        let ys: Vec<Array2<f64>> = lens.iter().enumerate().map(|(i, &l)| x.slice(s![(i * 977) % (t - l + 1)..(i * 977) % (t - l + 1) + l, ..]).to_owned()).collect();
+        let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+        for metric in Metric::ALL {
+            if metric == Metric::Cos && lens.iter().any(|&l| l < 2) {
+                continue;
+            }
+            for method in [Method::Auto, Method::Direct, Method::Fft] {
+                if method == Method::Direct && t * lens.iter().max().unwrap() > 10_000_000 {
+                    continue; // the definition at this size is slow
+                }
+                let seg = Segmenter { metric, mode: Mode::Fill, method, ..Default::default() };
+                let full = seg.segment(x.view(), &views).unwrap().labels;
+                assert_eq!(seg.labels(x.view(), &views).unwrap(), full, "{metric} {method} T={t}");
+            }
+        }
+    }
+}

@@ -84,6 +84,32 @@ fn segment<'py>(
     Ok((seg.labels.into_pyarray(py), curves, runs))
 }
 
+/// labels(demo, subtasks, names, metric, mode, method) -> ndarray
+///
+/// The labels alone (fill: computed piece by piece, memory O(T + M) beyond the input).
+#[pyfunction]
+#[pyo3(signature = (demo, subtasks, names, metric, mode, method))]
+fn labels<'py>(
+    py: Python<'py>,
+    demo: PyReadonlyArray2<'py, f64>,
+    subtasks: Vec<PyReadonlyArray2<'py, f64>>,
+    names: Option<Vec<String>>,
+    metric: &str,
+    mode: &str,
+    method: &str,
+) -> PyResult<Bound<'py, PyArray1<i64>>> {
+    let segmenter = Segmenter { metric: parse(metric)?, mode: parse(mode)?, method: parse(method)?, memory_limit: None };
+    let x = demo.as_array();
+    let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
+    let z = py.detach(|| segmenter.labels(x, &ys)).map_err(|e| {
+        py_error(e, &|i| match names.as_ref().and_then(|n| n.get(i)) {
+            Some(name) => format!("sub-task '{name}'"),
+            None => format!("sub-task {i}"),
+        })
+    })?;
+    Ok(z.into_pyarray(py))
+}
+
 /// score_matrix(curves, demo_len) -> ndarray
 ///
 /// Q (T x M): per sample and sub-task the best similarity of a covering window.
@@ -111,6 +137,7 @@ fn _pfcs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(similarity, m)?)?;
     m.add_function(wrap_pyfunction!(segment, m)?)?;
     m.add_function(wrap_pyfunction!(score_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(labels, m)?)?;
     m.add("METRICS", Metric::NAMES.to_vec())?;
     m.add("MODES", Mode::NAMES.to_vec())?;
     m.add("METHODS", Method::NAMES.to_vec())?;
