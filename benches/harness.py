@@ -702,9 +702,10 @@ def targets(recs):
         out.append((f"peak memory (X + delta)/(X + Q) T={r['T']:.0e} d={r['d']} M={r['M']} ({r['threads']}t)",
                     r["total_over_xq"], "<= 1.5", r["total_over_xq"] <= 1.5,
                     f"delta {r['delta_bytes'] / 2**20:.0f} MiB, X {r['x_bytes'] / 2**20:.0f} MiB, Q {r['q_bytes'] / 2**20:.0f} MiB"))
-    lo = _labels_only_available()
-    out.append(("labels-only path (no Q kept), memory O(T + M) beyond X", float(lo), "exists", lo,
-                "pfcs.segment always returns Q and the curves" if not lo else ""))
+    grown, lo = _labels_only_memory()
+    out.append(("labels-only path (pfcs.labels), RSS growth / (8 T) at T=2e6 M=5",
+                (grown or 0) / (8 * 2_000_000), "<= 2 (+64 MiB)", lo,
+                "pfcs.labels missing" if grown is None else f"grew {grown / 2**20:.0f} MiB; Q would be 76 MiB"))
     au = [r for r in recs if r["kind"] == "time" and r.get("group") == "auto"]
     worst = None
     for r in au:
@@ -727,14 +728,32 @@ def targets(recs):
     return out
 
 
-def _labels_only_available():
-    """Whether pfcs exposes a labels-only path (no Q kept); checked by introspection."""
-    code = ("import inspect, pfcs, pfcs._pfcs as c; names = set(dir(pfcs)) | set(dir(c)); "
-            "sig = str(inspect.signature(pfcs.segment)); "
-            "print(any(k in sig for k in ('keep', 'scores=', 'labels_only', 'return_scores')) or "
-            "any('label' in n.lower() and n != 'labels' for n in names))")
+def _labels_only_memory(T=2_000_000, M=5, t=2000):
+    """Peak-RSS growth of `pfcs.labels` (fill) in a fresh process: (bytes, ok).
+
+    O(T + M) beyond X means about 8 T bytes of labels plus fixed pieces; it passes when the
+    growth stays under 16 T bytes + 64 MiB (Q alone would be 8 T M bytes).
+    """
+    code = f"""
+import resource, numpy as np, pfcs
+T, M, t = {T}, {M}, {t}
+X = np.empty((T, 3)); rng = np.random.default_rng(0); acc = np.zeros(3)
+for a in range(0, T, 100_000):
+    c = np.cumsum(rng.standard_normal((100_000, 3)), 0) * 1e-3 + acc; X[a:a + 100_000] = c; acc = c[-1]
+ys = [X[i * (T // M):i * (T // M) + t].copy() for i in range(M)]
+pfcs.labels(X[:50_000], ys, metric="sse")  # warm-up: plans, thread pool
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+pfcs.labels(X, ys, metric="sse")
+print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - base) * 1024)
+"""
+    if not hasattr(__import__("pfcs"), "labels"):
+        return None, False
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    return p.stdout.strip() == "True"
+    try:
+        grown = int(p.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        return None, False
+    return grown, grown <= 16 * T + 64 * 2**20
 
 
 # ---------------------------------------------------------------------------------------
