@@ -54,15 +54,15 @@ class TableSettingResult:
         return all(percentages(self.reports[s, m, "gaps"]) == PAPER_TABLE_II[s, m] for s, m in PAPER_TABLE_II)
 
     def __str__(self) -> str:
-        head = ["data", "metric", *self.classes, "overall", "vs paper", "fill overall"]
+        head = ["data", "metric", *self.classes, "overall", "paper overall", "all 6 = paper", "fill overall"]
         rows = []
         for s in SMOOTHING:
             for m in METRICS:
                 ours = percentages(self.reports[s, m, "gaps"])
                 paper = PAPER_TABLE_II[s, m]
-                same = "=" if ours == paper else "paper: " + " ".join(f"{v:.2f}" for v in paper)
+                same = "yes" if ours == paper else "no: " + " ".join(f"{v:.2f}" for v in paper)
                 fill = percentages(self.reports[s, m, "fill"])[-1]
-                rows.append([s, m.upper(), *(f"{v:.2f}" for v in ours), same, f"{fill:.2f}"])
+                rows.append([s, m.upper(), *(f"{v:.2f}" for v in ours), f"{paper[-1]:.2f}", same, f"{fill:.2f}"])
         widths = [max(len(str(r[i])) for r in [head, *rows]) for i in range(len(head))]
         line = lambda r: "  ".join(str(c).rjust(w) if i > 1 else str(c).ljust(w) for i, (c, w) in enumerate(zip(r, widths)))
         verdict = "matches the paper's Table II to every digit" if self.matches_paper() else "DIFFERS from the paper's Table II"
