@@ -51,7 +51,11 @@ impl FromStr for Mode {
         match s.to_ascii_lowercase().as_str() {
             "fill" => Ok(Mode::Fill),
             "gaps" => Ok(Mode::Gaps),
-            _ => Err(Error::UnknownName { kind: "mode", given: s.into(), valid: Self::NAMES }),
+            _ => Err(Error::UnknownName {
+                kind: "mode",
+                given: s.into(),
+                valid: Self::NAMES,
+            }),
         }
     }
 }
@@ -104,8 +108,10 @@ pub fn gaps(q: ArrayView2<f64>, lengths: &[usize]) -> Result<Array1<i64>> {
         )));
     }
     let mut z = vec![UNLABELLED; t];
-    let mut best: Vec<Option<(f64, usize)>> =
-        (0..m).into_par_iter().map(|i| best_free_row(q, i, &z)).collect();
+    let mut best: Vec<Option<(f64, usize)>> = (0..m)
+        .into_par_iter()
+        .map(|i| best_free_row(q, i, &z))
+        .collect();
     while let Some((i, j)) = pick(&best) {
         let k = place(&mut z, i, j, lengths[i]);
         best[i] = None;
@@ -174,21 +180,29 @@ pub fn fill_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
 /// running best over the sub-tasks in order (ties to the lowest index). `curves[i]` may be
 /// a piece of sub-task `i`'s curve covering the windows those rows need; `widths[i]` is its
 /// length in samples.
-pub(crate) fn fill_rows(curves: &[&[f64]], widths: &[usize], first: usize, mut out: ndarray::ArrayViewMut1<i64>) {
-    out.axis_chunks_iter_mut(Axis(0), ROWS).into_par_iter().enumerate().for_each(|(c, mut out)| {
-        let start = first + c * ROWS;
-        let mut best = Array1::from_elem(out.len(), f64::NEG_INFINITY);
-        let mut col = Array1::zeros(out.len());
-        for (i, (curve, &width)) in curves.iter().zip(widths).enumerate() {
-            covering_max(curve, width, start, col.view_mut());
-            for ((z, b), &v) in out.iter_mut().zip(best.iter_mut()).zip(col.iter()) {
-                if v > *b || *z == UNLABELLED {
-                    *b = v;
-                    *z = i as i64;
+pub(crate) fn fill_rows(
+    curves: &[&[f64]],
+    widths: &[usize],
+    first: usize,
+    mut out: ndarray::ArrayViewMut1<i64>,
+) {
+    out.axis_chunks_iter_mut(Axis(0), ROWS)
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(c, mut out)| {
+            let start = first + c * ROWS;
+            let mut best = Array1::from_elem(out.len(), f64::NEG_INFINITY);
+            let mut col = Array1::zeros(out.len());
+            for (i, (curve, &width)) in curves.iter().zip(widths).enumerate() {
+                covering_max(curve, width, start, col.view_mut());
+                for ((z, b), &v) in out.iter_mut().zip(best.iter_mut()).zip(col.iter()) {
+                    if v > *b || *z == UNLABELLED {
+                        *b = v;
+                        *z = i as i64;
+                    }
                 }
             }
-        }
-    });
+        });
 }
 
 /// [`gaps`] of `score_matrix(curves, demo_len)`, without storing `Q`.
@@ -203,12 +217,18 @@ pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
     let mut z = vec![UNLABELLED; t];
     // next_free[k]: the first unlabelled sample at or after k (t if none).
     let mut next_free: Vec<usize> = (0..=t).collect();
-    let mut best: Vec<Option<(f64, usize)>> =
-        (0..m).into_par_iter().map(|i| best_free_window(curves[i], width[i], &next_free)).collect();
+    let mut best: Vec<Option<(f64, usize)>> = (0..m)
+        .into_par_iter()
+        .map(|i| best_free_window(curves[i], width[i], &next_free))
+        .collect();
     while let Some((i, j)) = pick(&best) {
         let k = place(&mut z, i, j, width[i]);
         for r in (0..j + k).rev() {
-            let nf = if z[r] == UNLABELLED { r } else { next_free[r + 1] };
+            let nf = if z[r] == UNLABELLED {
+                r
+            } else {
+                next_free[r + 1]
+            };
             if r < j && nf == next_free[r] {
                 break;
             }
@@ -216,10 +236,13 @@ pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
         }
         best[i] = None;
         let taken = j..j + k;
-        let stale: Vec<usize> =
-            (0..m).filter(|&c| best[c].is_some_and(|(_, r)| taken.contains(&r))).collect();
-        let fresh: Vec<_> =
-            stale.par_iter().map(|&c| best_free_window(curves[c], width[c], &next_free)).collect();
+        let stale: Vec<usize> = (0..m)
+            .filter(|&c| best[c].is_some_and(|(_, r)| taken.contains(&r)))
+            .collect();
+        let fresh: Vec<_> = stale
+            .par_iter()
+            .map(|&c| best_free_window(curves[c], width[c], &next_free))
+            .collect();
         for (c, b) in stale.into_iter().zip(fresh) {
             best[c] = b;
         }
@@ -231,7 +254,11 @@ pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
 /// window covers (the earliest on ties); `None` when every window is fully taken.
 fn best_free_window(curve: &[f64], width: usize, next_free: &[usize]) -> Option<(f64, usize)> {
     let better = |a: Option<(f64, usize)>, b: Option<(f64, usize)>| match (a, b) {
-        (Some((va, ra)), Some((vb, rb))) => Some(if vb > va || (vb == va && rb < ra) { (vb, rb) } else { (va, ra) }),
+        (Some((va, ra)), Some((vb, rb))) => Some(if vb > va || (vb == va && rb < ra) {
+            (vb, rb)
+        } else {
+            (va, ra)
+        }),
         (x, None) | (None, x) => x,
     };
     curve
@@ -262,8 +289,14 @@ mod tests {
         let (t, m) = q.dim();
         let mut z = vec![-1i64; t];
         while q.iter().cloned().fold(f64::NEG_INFINITY, f64::max) > f64::NEG_INFINITY {
-            let colmax: Vec<f64> =
-                (0..m).map(|c| q.column(c).iter().cloned().fold(f64::NEG_INFINITY, f64::max)).collect();
+            let colmax: Vec<f64> = (0..m)
+                .map(|c| {
+                    q.column(c)
+                        .iter()
+                        .cloned()
+                        .fold(f64::NEG_INFINITY, f64::max)
+                })
+                .collect();
             let g = colmax.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             let i = colmax.iter().position(|&v| v == g).unwrap();
             let j = q.column(i).iter().position(|&v| v == g).unwrap();
@@ -295,11 +328,17 @@ mod tests {
             let t = 1 + trial % 23;
             let m = 1 + trial % 5;
             let q = Array2::from_shape_fn((t, m), |_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 ((s >> 40) % 5) as f64 // many ties
             });
             let lengths: Vec<usize> = (0..m).map(|i| 1 + (i * 7 + trial) % t).collect();
-            assert_eq!(gaps(q.view(), &lengths).unwrap().to_vec(), literal(&q, &lengths), "{q:?}");
+            assert_eq!(
+                gaps(q.view(), &lengths).unwrap().to_vec(),
+                literal(&q, &lengths),
+                "{q:?}"
+            );
         }
     }
 
@@ -321,7 +360,9 @@ mod tests {
                     let len = 1 + (i * 5 + trial * 3) % t;
                     (0..len)
                         .map(|_| {
-                            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                            s = s
+                                .wrapping_mul(6364136223846793005)
+                                .wrapping_add(1442695040888963407);
                             ((s >> 40) % 4) as f64 // many ties
                         })
                         .collect()
@@ -331,7 +372,11 @@ mod tests {
             let q = crate::score_matrix(&views, t).unwrap();
             let lengths: Vec<usize> = curves.iter().map(|c| t - c.len() + 1).collect();
             assert_eq!(fill_curves(&views, t).unwrap(), fill(q.view()));
-            assert_eq!(gaps_curves(&views, t).unwrap(), gaps(q.view(), &lengths).unwrap(), "{curves:?}");
+            assert_eq!(
+                gaps_curves(&views, t).unwrap(),
+                gaps(q.view(), &lengths).unwrap(),
+                "{curves:?}"
+            );
         }
     }
 

@@ -57,7 +57,11 @@ impl FromStr for Method {
             "auto" => Ok(Method::Auto),
             "direct" => Ok(Method::Direct),
             "fft" => Ok(Method::Fft),
-            _ => Err(Error::UnknownName { kind: "method", given: s.into(), valid: Self::NAMES }),
+            _ => Err(Error::UnknownName {
+                kind: "method",
+                given: s.into(),
+                valid: Self::NAMES,
+            }),
         }
     }
 }
@@ -106,17 +110,31 @@ struct FftSetup {
 }
 
 impl<'a> Correlator<'a> {
-    pub(crate) fn new(metric: Metric, x: ArrayView2<'a, f64>, ys: &'a [ArrayView2<'a, f64>], method: Method) -> Self {
+    pub(crate) fn new(
+        metric: Metric,
+        x: ArrayView2<'a, f64>,
+        ys: &'a [ArrayView2<'a, f64>],
+        method: Method,
+    ) -> Self {
         let d = x.ncols();
         let v_len = metric.transformed_len(x.nrows());
-        let u_lens: Vec<usize> = ys.iter().map(|y| metric.transformed_len(y.nrows())).collect();
+        let u_lens: Vec<usize> = ys
+            .iter()
+            .map(|y| metric.transformed_len(y.nrows()))
+            .collect();
         let lens = u_lens.iter().map(|&t| v_len - t + 1).collect();
         let use_fft = match method {
             Method::Auto => fft_block(v_len, &u_lens, d).1 < direct_cost(v_len, &u_lens, d),
             m => m == Method::Fft,
         };
         let fft = use_fft.then(|| FftSetup::new(metric, x, ys));
-        Correlator { metric, x, ys, lens, fft }
+        Correlator {
+            metric,
+            x,
+            ys,
+            lens,
+            fft,
+        }
     }
 
     /// The longest curve.
@@ -142,7 +160,10 @@ impl<'a> Correlator<'a> {
 
 /// Predicted time of the direct method, in nanoseconds.
 pub(crate) fn direct_cost(v_len: usize, u_lens: &[usize], d: usize) -> f64 {
-    u_lens.iter().map(|&t| (v_len - t + 1) as f64 * (DIRECT_OUT_NS + (t * d) as f64 * DIRECT_NS)).sum()
+    u_lens
+        .iter()
+        .map(|&t| (v_len - t + 1) as f64 * (DIRECT_OUT_NS + (t * d) as f64 * DIRECT_NS))
+        .sum()
 }
 
 /// The FFT block size with the least predicted time, and that time in nanoseconds.
@@ -174,7 +195,12 @@ pub(crate) fn fft_block(v_len: usize, u_lens: &[usize], d: usize) -> (usize, f64
 
 /// The definition: every offset in `range`, every term. Only the rows those windows touch
 /// are prepared, so a piece costs what it covers and has the whole computation's numbers.
-fn direct_curves(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>], range: std::ops::Range<usize>) -> Vec<Vec<f64>> {
+fn direct_curves(
+    metric: Metric,
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    range: std::ops::Range<usize>,
+) -> Vec<Vec<f64>> {
     let d = x.ncols();
     let t = x.nrows();
     let t_max = ys.iter().map(|y| y.nrows()).max().unwrap_or(1);
@@ -253,7 +279,10 @@ impl FftSetup {
     fn new(metric: Metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Self {
         let d = x.ncols();
         let shift = metric.shift(x, ys);
-        let subs: Vec<Correlated> = ys.par_iter().map(|y| metric.correlated(*y, &shift)).collect();
+        let subs: Vec<Correlated> = ys
+            .par_iter()
+            .map(|y| metric.correlated(*y, &shift))
+            .collect();
         let v_len = metric.transformed_len(x.nrows());
         let u_lens: Vec<usize> = subs.iter().map(|s| s.u.nrows()).collect();
         let t_max = u_lens.iter().copied().max().unwrap_or(1);
@@ -277,20 +306,41 @@ impl FftSetup {
                 out
             })
             .collect();
-        FftSetup { shift, subs, spectra, kernel: BlockKernel { r2c, c2r, n, d }, step: n - t_max + 1 }
+        FftSetup {
+            shift,
+            subs,
+            spectra,
+            kernel: BlockKernel { r2c, c2r, n, d },
+            step: n - t_max + 1,
+        }
     }
 
     /// Overlap-save over the blocks covering `range`: block `b` always covers offsets
     /// `b·step .. (b+1)·step`, so a piece has the whole computation's numbers.
-    fn compute(&self, metric: Metric, x: ArrayView2<f64>, lens: &[usize], range: std::ops::Range<usize>) -> Vec<Vec<f64>> {
+    fn compute(
+        &self,
+        metric: Metric,
+        x: ArrayView2<f64>,
+        lens: &[usize],
+        range: std::ops::Range<usize>,
+    ) -> Vec<Vec<f64>> {
         let (n, d, step) = (self.kernel.n, self.kernel.d, self.step);
         let v_len = metric.transformed_len(x.nrows());
         let first_block = range.start / step;
         let origin = first_block * step;
-        let mut curves: Vec<Vec<f64>> =
-            lens.iter().map(|&l| vec![0.0; range.end.min(l).saturating_sub(range.start.min(l))]).collect();
-        let blocks = curves.iter().map(Vec::len).max().unwrap_or(0).div_ceil(step) + 1;
-        let mut work: Vec<Vec<(usize, usize, &mut [f64])>> = (0..blocks).map(|_| Vec::new()).collect();
+        let mut curves: Vec<Vec<f64>> = lens
+            .iter()
+            .map(|&l| vec![0.0; range.end.min(l).saturating_sub(range.start.min(l))])
+            .collect();
+        let blocks = curves
+            .iter()
+            .map(Vec::len)
+            .max()
+            .unwrap_or(0)
+            .div_ceil(step)
+            + 1;
+        let mut work: Vec<Vec<(usize, usize, &mut [f64])>> =
+            (0..blocks).map(|_| Vec::new()).collect();
         for (i, curve) in curves.iter_mut().enumerate() {
             // Split at block boundaries; remember where each piece starts in its block.
             let mut rest: &mut [f64] = curve;
@@ -306,44 +356,47 @@ impl FftSetup {
         }
         let needs_energy = self.subs.iter().any(|s| s.energy);
         let kernel = &self.kernel;
-        work.into_par_iter().enumerate().filter(|(_, w)| !w.is_empty()).for_each_init(
-            || kernel.scratch(),
-            |scr, (b, outputs)| {
-                let start = origin + b * step;
-                let len = n.min(v_len - start);
-                scr.cols.iter_mut().for_each(|v| *v = 0.0);
-                metric.fill_columns(x, &self.shift, start, len, &mut scr.cols, n);
-                kernel.forward(scr);
-                if needs_energy {
-                    // Compensated prefix sums of ‖v_k‖² over the block, shared by every
-                    // sub-task: a window's energy is (hi[b] - hi[a]) + (lo[b] - lo[a]).
-                    let mut sum = NeumaierSum::default();
-                    for k in 0..n {
-                        let e: f64 = (0..d).map(|j| scr.cols[j * n + k].powi(2)).sum();
-                        sum.add(e);
-                        scr.energy_hi[k + 1] = sum.sum;
-                        scr.energy_lo[k + 1] = sum.comp;
-                    }
-                }
-                for (i, skip, out) in outputs {
-                    let sub = &self.subs[i];
-                    kernel.correlate(scr, &self.spectra[i]);
-                    let scale = sub.scale / n as f64;
-                    if sub.energy {
-                        let t = sub.u.nrows();
-                        let (hi, lo) = (&scr.energy_hi, &scr.energy_lo);
-                        for (q, o) in (skip..).zip(out.iter_mut()) {
-                            let w = (hi[q + t] - hi[q]) + (lo[q + t] - lo[q]);
-                            *o = (scale * scr.real[q] + sub.offset - w) * sub.unscale;
-                        }
-                    } else {
-                        for (o, &r) in out.iter_mut().zip(&scr.real[skip..]) {
-                            *o = (scale * r + sub.offset) * sub.unscale;
+        work.into_par_iter()
+            .enumerate()
+            .filter(|(_, w)| !w.is_empty())
+            .for_each_init(
+                || kernel.scratch(),
+                |scr, (b, outputs)| {
+                    let start = origin + b * step;
+                    let len = n.min(v_len - start);
+                    scr.cols.iter_mut().for_each(|v| *v = 0.0);
+                    metric.fill_columns(x, &self.shift, start, len, &mut scr.cols, n);
+                    kernel.forward(scr);
+                    if needs_energy {
+                        // Compensated prefix sums of ‖v_k‖² over the block, shared by every
+                        // sub-task: a window's energy is (hi[b] - hi[a]) + (lo[b] - lo[a]).
+                        let mut sum = NeumaierSum::default();
+                        for k in 0..n {
+                            let e: f64 = (0..d).map(|j| scr.cols[j * n + k].powi(2)).sum();
+                            sum.add(e);
+                            scr.energy_hi[k + 1] = sum.sum;
+                            scr.energy_lo[k + 1] = sum.comp;
                         }
                     }
-                }
-            },
-        );
+                    for (i, skip, out) in outputs {
+                        let sub = &self.subs[i];
+                        kernel.correlate(scr, &self.spectra[i]);
+                        let scale = sub.scale / n as f64;
+                        if sub.energy {
+                            let t = sub.u.nrows();
+                            let (hi, lo) = (&scr.energy_hi, &scr.energy_lo);
+                            for (q, o) in (skip..).zip(out.iter_mut()) {
+                                let w = (hi[q + t] - hi[q]) + (lo[q + t] - lo[q]);
+                                *o = (scale * scr.real[q] + sub.offset - w) * sub.unscale;
+                            }
+                        } else {
+                            for (o, &r) in out.iter_mut().zip(&scr.real[skip..]) {
+                                *o = (scale * r + sub.offset) * sub.unscale;
+                            }
+                        }
+                    }
+                },
+            );
         curves
     }
 }
@@ -405,7 +458,11 @@ impl BlockKernel {
         let (n, h) = (self.n, self.n / 2 + 1);
         for j in 0..self.d {
             s.input.copy_from_slice(&s.cols[j * n..(j + 1) * n]);
-            let _ = self.r2c.process_with_scratch(&mut s.input, &mut s.spec[j * h..(j + 1) * h], &mut s.fwd);
+            let _ = self.r2c.process_with_scratch(
+                &mut s.input,
+                &mut s.spec[j * h..(j + 1) * h],
+                &mut s.fwd,
+            );
         }
     }
 
@@ -425,13 +482,23 @@ impl BlockKernel {
             }
             2 => {
                 let (v1, u1) = (&v[h..2 * h], &u[h..2 * h]);
-                for ((((a, &p0), &q0), &p1), &q1) in s.acc.iter_mut().zip(v).zip(u).zip(v1).zip(u1) {
+                for ((((a, &p0), &q0), &p1), &q1) in s.acc.iter_mut().zip(v).zip(u).zip(v1).zip(u1)
+                {
                     *a = p0 * q0 + p1 * q1;
                 }
             }
             3 => {
-                let (v1, u1, v2, u2) = (&v[h..2 * h], &u[h..2 * h], &v[2 * h..3 * h], &u[2 * h..3 * h]);
-                let pairs = v.iter().zip(u).zip(v1.iter().zip(u1)).zip(v2.iter().zip(u2));
+                let (v1, u1, v2, u2) = (
+                    &v[h..2 * h],
+                    &u[h..2 * h],
+                    &v[2 * h..3 * h],
+                    &u[2 * h..3 * h],
+                );
+                let pairs = v
+                    .iter()
+                    .zip(u)
+                    .zip(v1.iter().zip(u1))
+                    .zip(v2.iter().zip(u2));
                 for (a, (((&p0, &q0), (&p1, &q1)), (&p2, &q2))) in s.acc.iter_mut().zip(pairs) {
                     *a = p0 * q0 + p1 * q1 + p2 * q2;
                 }
@@ -449,7 +516,9 @@ impl BlockKernel {
         // A real signal's spectrum is real at DC and Nyquist; clear the rounding there.
         s.acc[0].im = 0.0;
         s.acc[h - 1].im = 0.0;
-        let _ = self.c2r.process_with_scratch(&mut s.acc, &mut s.real, &mut s.inv);
+        let _ = self
+            .c2r
+            .process_with_scratch(&mut s.acc, &mut s.real, &mut s.inv);
     }
 }
 
@@ -482,7 +551,9 @@ mod tests {
         let mut s = seed;
         (0..len)
             .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
             })
             .collect()
@@ -494,7 +565,10 @@ mod tests {
         let y = array![[1.0], [1.0]];
         for m in [Method::Direct, Method::Fft] {
             let c = curves(Metric::Ccs, x.view(), &[y.view()], m);
-            assert!((c[0][0] - 3.0).abs() < 1e-12 && (c[0][1] - 5.0).abs() < 1e-12, "{m}: {c:?}");
+            assert!(
+                (c[0][0] - 3.0).abs() < 1e-12 && (c[0][1] - 5.0).abs() < 1e-12,
+                "{m}: {c:?}"
+            );
         }
     }
 
@@ -521,9 +595,13 @@ mod tests {
     #[test]
     fn fft_matches_direct_on_large_offsets() {
         let (t_len, d) = (3000, 3);
-        let x = Array2::from_shape_vec((t_len, d), lcg(1, t_len * d)).unwrap().mapv(|v| 1e3 + 1e-3 * v);
+        let x = Array2::from_shape_vec((t_len, d), lcg(1, t_len * d))
+            .unwrap()
+            .mapv(|v| 1e3 + 1e-3 * v);
         let y = x.slice(ndarray::s![1000..1400, ..]).mapv(|v| v + 1e-4);
-        let y2 = Array2::from_shape_vec((77, d), lcg(2, 77 * d)).unwrap().mapv(|v| 1e3 + 1e-3 * v);
+        let y2 = Array2::from_shape_vec((77, d), lcg(2, 77 * d))
+            .unwrap()
+            .mapv(|v| 1e3 + 1e-3 * v);
         for metric in Metric::ALL {
             let a = curves(metric, x.view(), &[y.view(), y2.view()], Method::Direct);
             let b = curves(metric, x.view(), &[y.view(), y2.view()], Method::Fft);
@@ -535,7 +613,10 @@ mod tests {
                     Metric::Cos => tu as f64,
                 };
                 for (p, q) in ca.iter().zip(cb) {
-                    assert!((p - q).abs() <= 1e-9 * bound, "{metric} sub-task {i}: {p} vs {q}");
+                    assert!(
+                        (p - q).abs() <= 1e-9 * bound,
+                        "{metric} sub-task {i}: {p} vs {q}"
+                    );
                 }
             }
         }

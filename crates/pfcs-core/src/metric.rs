@@ -82,7 +82,11 @@ impl FromStr for Metric {
             "ccs" => Ok(Metric::Ccs),
             "sse" => Ok(Metric::Sse),
             "cos" => Ok(Metric::Cos),
-            _ => Err(Error::UnknownName { kind: "metric", given: s.into(), valid: Self::NAMES }),
+            _ => Err(Error::UnknownName {
+                kind: "metric",
+                given: s.into(),
+                valid: Self::NAMES,
+            }),
         }
     }
 }
@@ -205,14 +209,23 @@ impl Metric {
     /// shared with every sub-task, since SSE mixes them).
     pub(crate) fn shift(self, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Shift {
         match self {
-            Metric::Cos => Shift { centre: vec![0.0; x.ncols()], gain: 1.0 },
-            Metric::Ccs => Shift { centre: vec![0.0; x.ncols()], gain: pow2_gain(column_stats(x).1) },
+            Metric::Cos => Shift {
+                centre: vec![0.0; x.ncols()],
+                gain: 1.0,
+            },
+            Metric::Ccs => Shift {
+                centre: vec![0.0; x.ncols()],
+                gain: pow2_gain(column_stats(x).1),
+            },
             Metric::Sse => {
                 // The mean as Σ(x/T), which cannot overflow for finite input; |x - c| is at
                 // most 2 max|x|, which bounds the gain.
                 let (centre, big) = column_stats(x);
                 let largest = ys.iter().fold(big, |m, y| m.max(column_stats(*y).1));
-                Shift { gain: pow2_gain(2.0 * largest), centre }
+                Shift {
+                    gain: pow2_gain(2.0 * largest),
+                    centre,
+                }
             }
         }
     }
@@ -223,19 +236,37 @@ impl Metric {
             Metric::Ccs => {
                 let gain = pow2_gain(column_stats(y).1);
                 let u = y.mapv(|v| v * gain);
-                Correlated { u, scale: 1.0, offset: 0.0, energy: false, unscale: 1.0 / (gain * shift.gain) }
+                Correlated {
+                    u,
+                    scale: 1.0,
+                    offset: 0.0,
+                    energy: false,
+                    unscale: 1.0 / (gain * shift.gain),
+                }
             }
-            Metric::Cos => {
-                Correlated { u: unit_tangents(y), scale: 1.0, offset: 0.0, energy: false, unscale: 1.0 }
-            }
+            Metric::Cos => Correlated {
+                u: unit_tangents(y),
+                scale: 1.0,
+                offset: 0.0,
+                energy: false,
+                unscale: 1.0,
+            },
             Metric::Sse => {
                 let g = shift.gain;
                 let mut u = y.to_owned();
                 for mut row in u.axis_iter_mut(Axis(0)) {
-                    row.iter_mut().zip(&shift.centre).for_each(|(v, c)| *v = (*v - c) * g);
+                    row.iter_mut()
+                        .zip(&shift.centre)
+                        .for_each(|(v, c)| *v = (*v - c) * g);
                 }
                 let energy: f64 = u.iter().map(|v| v * v).sum();
-                Correlated { u, scale: 2.0, offset: -energy, energy: true, unscale: 1.0 / (g * g) }
+                Correlated {
+                    u,
+                    scale: 2.0,
+                    offset: -energy,
+                    energy: true,
+                    unscale: 1.0 / (g * g),
+                }
             }
         }
     }

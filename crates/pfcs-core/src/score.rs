@@ -24,7 +24,11 @@ pub fn score_matrix(curves: &[&[f64]], demo_len: usize) -> Result<Array2<f64>> {
 }
 
 /// Rows `rows` of [`score_matrix`], without computing the others.
-pub fn score_rows(curves: &[&[f64]], demo_len: usize, rows: std::ops::Range<usize>) -> Result<Array2<f64>> {
+pub fn score_rows(
+    curves: &[&[f64]],
+    demo_len: usize,
+    rows: std::ops::Range<usize>,
+) -> Result<Array2<f64>> {
     check_curves(curves, demo_len)?;
     if rows.end > demo_len || rows.start > rows.end {
         return Err(Error::ShapeMismatch(format!(
@@ -32,19 +36,29 @@ pub fn score_rows(curves: &[&[f64]], demo_len: usize, rows: std::ops::Range<usiz
         )));
     }
     let mut q = zeros(rows.len(), curves.len())?;
-    q.axis_iter_mut(Axis(1)).into_par_iter().zip(curves.par_iter()).for_each(|(mut col, curve)| {
-        let width = demo_len - curve.len() + 1;
-        col.axis_chunks_iter_mut(Axis(0), CHUNK).into_par_iter().enumerate().for_each(
-            |(c, chunk)| covering_max(curve, width, rows.start + c * CHUNK, chunk),
-        );
-    });
+    q.axis_iter_mut(Axis(1))
+        .into_par_iter()
+        .zip(curves.par_iter())
+        .for_each(|(mut col, curve)| {
+            let width = demo_len - curve.len() + 1;
+            col.axis_chunks_iter_mut(Axis(0), CHUNK)
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(c, chunk)| covering_max(curve, width, rows.start + c * CHUNK, chunk));
+        });
     Ok(q)
 }
 
 /// A zeroed `rows x cols` matrix, or [`Error::TooLarge`] where it cannot be allocated.
 pub(crate) fn zeros(rows: usize, cols: usize) -> Result<Array2<f64>> {
-    let too_large = || Error::TooLarge { bytes: 8 * rows as u128 * cols as u128, limit: isize::MAX as u128 };
-    let n = rows.checked_mul(cols).filter(|&n| n <= isize::MAX as usize / 8).ok_or_else(too_large)?;
+    let too_large = || Error::TooLarge {
+        bytes: 8 * rows as u128 * cols as u128,
+        limit: isize::MAX as u128,
+    };
+    let n = rows
+        .checked_mul(cols)
+        .filter(|&n| n <= isize::MAX as usize / 8)
+        .ok_or_else(too_large)?;
     let mut v = Vec::new();
     v.try_reserve_exact(n).map_err(|_| too_large())?;
     v.resize(n, 0.0);
@@ -93,7 +107,11 @@ pub(crate) fn covering_max(curve: &[f64], width: usize, first: usize, mut out: A
     let mut stop = span;
     while stop > 0 {
         // The piece [start, stop) ends at a block end or at the span's end.
-        let start = if stop > head { head + (stop - 1 - head) / w * w } else { 0 };
+        let start = if stop > head {
+            head + (stop - 1 - head) / w * w
+        } else {
+            0
+        };
         let mut run = f64::NEG_INFINITY;
         for i in (start..stop).rev() {
             run = run.max(a[i]);
@@ -161,7 +179,12 @@ mod tests {
 
     fn naive_fast(curve: &[f64], t: usize) -> Vec<f64> {
         let mut out = vec![0.0; t];
-        covering_max(curve, t - curve.len() + 1, 0, ArrayViewMut1::from(&mut out[..]));
+        covering_max(
+            curve,
+            t - curve.len() + 1,
+            0,
+            ArrayViewMut1::from(&mut out[..]),
+        );
         out
     }
 

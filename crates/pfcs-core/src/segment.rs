@@ -67,7 +67,10 @@ impl Segmentation {
     }
 
     fn curve_slices(&self) -> Vec<&[f64]> {
-        self.curves.iter().map(|c| c.as_slice().unwrap_or(&[])).collect()
+        self.curves
+            .iter()
+            .map(|c| c.as_slice().unwrap_or(&[]))
+            .collect()
     }
 }
 
@@ -85,7 +88,11 @@ impl Segmenter {
     ///     .unwrap();
     /// assert_eq!(seg.labels.to_vec(), vec![0, 0, 0, 1, 1, 1]);
     /// ```
-    pub fn segment(&self, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<Segmentation> {
+    pub fn segment(
+        &self,
+        demo: ArrayView2<f64>,
+        subtasks: &[ArrayView2<f64>],
+    ) -> Result<Segmentation> {
         let curves = self.curves(demo, subtasks)?;
         let views: Vec<&[f64]> = curves.iter().map(|c| c.as_slice().unwrap_or(&[])).collect();
         let labels = match self.mode {
@@ -101,7 +108,11 @@ impl Segmenter {
     /// are those of [`Segmenter::segment`] (the labels are identical), and memory beyond
     /// the input is `O(T + M · piece)`. [`Mode::Gaps`] places sub-tasks anywhere in the
     /// recording, so it needs every curve at once: it runs [`Segmenter::segment`].
-    pub fn labels(&self, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<Array1<i64>> {
+    pub fn labels(
+        &self,
+        demo: ArrayView2<f64>,
+        subtasks: &[ArrayView2<f64>],
+    ) -> Result<Array1<i64>> {
         if self.mode == Mode::Gaps {
             return Ok(self.segment(demo, subtasks)?.labels);
         }
@@ -131,10 +142,17 @@ impl Segmenter {
     }
 
     /// The similarity curve of every sub-task, validated like [`Segmenter::segment`].
-    pub fn curves(&self, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<Vec<Array1<f64>>> {
+    pub fn curves(
+        &self,
+        demo: ArrayView2<f64>,
+        subtasks: &[ArrayView2<f64>],
+    ) -> Result<Vec<Array1<f64>>> {
         check_shapes(self.metric, demo, subtasks)?;
         let bytes = result_bytes(demo, subtasks);
-        let limit = self.memory_limit.unwrap_or(isize::MAX as u128).min(isize::MAX as u128);
+        let limit = self
+            .memory_limit
+            .unwrap_or(isize::MAX as u128)
+            .min(isize::MAX as u128);
         if bytes > limit {
             return Err(Error::TooLarge { bytes, limit });
         }
@@ -143,7 +161,9 @@ impl Segmenter {
         out.into_iter()
             .enumerate()
             .map(|(i, c)| {
-                let finite = c.par_chunks(1 << 16).all(|ch| ch.iter().fold(true, |ok, v| ok & v.is_finite()));
+                let finite = c
+                    .par_chunks(1 << 16)
+                    .all(|ch| ch.iter().fold(true, |ok, v| ok & v.is_finite()));
                 if finite {
                     Ok(Array1::from(c))
                 } else {
@@ -170,7 +190,11 @@ pub fn similarity(
     metric: Metric,
     method: Method,
 ) -> Result<Array1<f64>> {
-    let seg = Segmenter { metric, method, ..Default::default() };
+    let seg = Segmenter {
+        metric,
+        method,
+        ..Default::default()
+    };
     let mut out = seg.curves(demo, &[subtask])?;
     Ok(out.pop().unwrap_or_default())
 }
@@ -180,7 +204,10 @@ pub fn validate(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f6
     check_shapes(metric, demo, subtasks)?;
     let bytes = result_bytes(demo, subtasks);
     if bytes > isize::MAX as u128 {
-        return Err(Error::TooLarge { bytes, limit: isize::MAX as u128 });
+        return Err(Error::TooLarge {
+            bytes,
+            limit: isize::MAX as u128,
+        });
     }
     check_values(demo, subtasks)
 }
@@ -200,13 +227,26 @@ fn check_shapes(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f6
     for (i, y) in subtasks.iter().enumerate() {
         let (len, dy) = y.dim();
         if dy != d {
-            return Err(Error::DimensionMismatch { subtask: i, expected: d, found: dy });
+            return Err(Error::DimensionMismatch {
+                subtask: i,
+                expected: d,
+                found: dy,
+            });
         }
         if len < metric.min_len() {
-            return Err(Error::SubtaskTooShort { subtask: i, len, min: metric.min_len(), metric: metric.name() });
+            return Err(Error::SubtaskTooShort {
+                subtask: i,
+                len,
+                min: metric.min_len(),
+                metric: metric.name(),
+            });
         }
         if len > t {
-            return Err(Error::SubtaskTooLong { subtask: i, len, demo_len: t });
+            return Err(Error::SubtaskTooLong {
+                subtask: i,
+                len,
+                demo_len: t,
+            });
         }
     }
     Ok(())
@@ -225,8 +265,15 @@ fn check_values(demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<(
 /// of the demonstration where it is not one already.
 pub fn result_bytes(demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> u128 {
     let (t, m) = (demo.nrows() as u128, subtasks.len() as u128);
-    let curves: u128 = subtasks.iter().map(|y| t + 1 - (y.nrows() as u128).min(t)).sum();
-    let copy = if demo.is_standard_layout() { 0 } else { t * demo.ncols() as u128 };
+    let curves: u128 = subtasks
+        .iter()
+        .map(|y| t + 1 - (y.nrows() as u128).min(t))
+        .sum();
+    let copy = if demo.is_standard_layout() {
+        0
+    } else {
+        t * demo.ncols() as u128
+    };
     8 * (t * m + curves + copy)
 }
 
@@ -238,8 +285,16 @@ fn finite(a: ArrayView2<f64>, input: Input) -> Result<()> {
     if all_finite {
         return Ok(());
     }
-    let ((row, col), &value) = a.indexed_iter().find(|(_, v)| !v.is_finite()).unwrap_or(((0, 0), &f64::NAN));
-    Err(Error::NonFinite { input, row, col, value })
+    let ((row, col), &value) = a
+        .indexed_iter()
+        .find(|(_, v)| !v.is_finite())
+        .unwrap_or(((0, 0), &f64::NAN));
+    Err(Error::NonFinite {
+        input,
+        row,
+        col,
+        value,
+    })
 }
 
 /// Runs of equal labels, in time order, with each run's score from `scores` (`Q`).
@@ -262,13 +317,19 @@ pub fn segments(labels: ArrayView1<i64>, scores: ArrayView2<f64>) -> Result<Vec<
         )));
     }
     let m = scores.ncols() as i64;
-    if let Some(bad) = labels.iter().find(|&&l| l != UNLABELLED && !(0..m).contains(&l)) {
+    if let Some(bad) = labels
+        .iter()
+        .find(|&&l| l != UNLABELLED && !(0..m).contains(&l))
+    {
         return Err(Error::ShapeMismatch(format!(
             "label {bad} is neither -1 (unlabelled) nor a sub-task index 0..{m}"
         )));
     }
     Ok(split(labels, scores.ncols(), |l, start, stop| {
-        scores.column(l).slice(ndarray::s![start..stop]).fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+        scores
+            .column(l)
+            .slice(ndarray::s![start..stop])
+            .fold(f64::NEG_INFINITY, |a, &b| a.max(b))
     }))
 }
 
@@ -280,19 +341,30 @@ fn runs(labels: ArrayView1<i64>, curves: &[&[f64]]) -> Vec<Segment> {
         let curve = curves[l];
         let width = (t + 1).saturating_sub(curve.len());
         let (lo, hi) = ((start + 1).saturating_sub(width), stop.min(curve.len()));
-        curve.get(lo..hi).map_or(f64::NAN, |w| w.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)))
+        curve.get(lo..hi).map_or(f64::NAN, |w| {
+            w.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+        })
     })
 }
 
 /// Splits labels into runs; `score(label, start, stop)` scores a labelled run.
-fn split(labels: ArrayView1<i64>, m: usize, score: impl Fn(usize, usize, usize) -> f64) -> Vec<Segment> {
+fn split(
+    labels: ArrayView1<i64>,
+    m: usize,
+    score: impl Fn(usize, usize, usize) -> f64,
+) -> Vec<Segment> {
     let mut out = Vec::new();
     let mut start = 0;
     for k in 1..=labels.len() {
         if k == labels.len() || labels[k] != labels[start] {
             let label = usize::try_from(labels[start]).ok().filter(|&l| l < m);
             let score = label.map_or(f64::NAN, |l| score(l, start, k));
-            out.push(Segment { label, start, stop: k, score });
+            out.push(Segment {
+                label,
+                start,
+                stop: k,
+                score,
+            });
             start = k;
         }
     }

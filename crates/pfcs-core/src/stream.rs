@@ -177,13 +177,27 @@ impl StreamSegmenter {
         for (i, y) in subtasks.iter().enumerate() {
             let (len, dy) = y.dim();
             if dy != d {
-                return Err(Error::DimensionMismatch { subtask: i, expected: d, found: dy });
+                return Err(Error::DimensionMismatch {
+                    subtask: i,
+                    expected: d,
+                    found: dy,
+                });
             }
             if len < metric.min_len() {
-                return Err(Error::SubtaskTooShort { subtask: i, len, min: metric.min_len(), metric: metric.name() });
+                return Err(Error::SubtaskTooShort {
+                    subtask: i,
+                    len,
+                    min: metric.min_len(),
+                    metric: metric.name(),
+                });
             }
             if let Some(((row, col), &value)) = y.indexed_iter().find(|(_, v)| !v.is_finite()) {
-                return Err(Error::NonFinite { input: Input::Subtask(i), row, col, value });
+                return Err(Error::NonFinite {
+                    input: Input::Subtask(i),
+                    row,
+                    col,
+                    value,
+                });
             }
         }
         let lens: Vec<usize> = subtasks.iter().map(|y| y.nrows()).collect();
@@ -256,8 +270,12 @@ impl StreamSegmenter {
     /// Per sub-task the score of the window ending at the latest sample (`None` while fewer
     /// than `t_i` samples have been pushed).
     pub fn latest_scores(&self) -> Vec<Option<f64>> {
-        let Some(k) = self.seen.checked_sub(1) else { return vec![None; self.lens.len()] };
-        (0..self.lens.len()).map(|i| (k + 1 >= self.lens[i]).then(|| self.score(i, k))).collect()
+        let Some(k) = self.seen.checked_sub(1) else {
+            return vec![None; self.lens.len()];
+        };
+        (0..self.lens.len())
+            .map(|i| (k + 1 >= self.lens[i]).then(|| self.score(i, k)))
+            .collect()
     }
 
     /// Pushes the next sample (`d` values) and returns the detections that became final.
@@ -275,7 +293,12 @@ impl StreamSegmenter {
             )));
         }
         if let Some((col, &value)) = sample.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(Error::NonFinite { input: Input::Demo, row: self.seen, col, value });
+            return Err(Error::NonFinite {
+                input: Input::Demo,
+                row: self.seen,
+                col,
+                value,
+            });
         }
         let k = self.seen;
         // The transformed row this sample adds: itself, or (COS) the tangent from the previous
@@ -351,13 +374,22 @@ impl StreamSegmenter {
         // Detections that can no longer block anything still undecided: windows decided from
         // now on start at >= e - T_max + 1 and are compared with windows starting at
         // >= e - 2 T_max + 2.
-        while self.recent.front().is_some_and(|d| d.stop + 2 * self.t_max <= e) {
+        while self
+            .recent
+            .front()
+            .is_some_and(|d| d.stop + 2 * self.t_max <= e)
+        {
             self.recent.pop_front();
         }
         for i in 0..self.lens.len() {
             if e + 1 >= self.lens[i] && self.wins(i, e) {
                 let t = self.lens[i];
-                let det = Detection { subtask: i, start: e + 1 - t, stop: e + 1, score: self.score(i, e) };
+                let det = Detection {
+                    subtask: i,
+                    start: e + 1 - t,
+                    stop: e + 1,
+                    score: self.score(i, e),
+                };
                 self.recent.push_back(det);
                 out.push(det);
             }
@@ -408,4 +440,3 @@ impl StreamSegmenter {
         true
     }
 }
-

@@ -9,7 +9,9 @@ use proptest::prelude::*;
 /// is measured against.
 fn scales(metric: Metric, x: ArrayView2<f64>, y: ArrayView2<f64>) -> Vec<f64> {
     let (t, ty) = (x.nrows(), y.nrows());
-    let c: Vec<f64> = (0..x.ncols()).map(|j| x.column(j).mean().unwrap()).collect();
+    let c: Vec<f64> = (0..x.ncols())
+        .map(|j| x.column(j).mean().unwrap())
+        .collect();
     (0..=t - ty)
         .map(|n| {
             let mut total = 0.0;
@@ -17,7 +19,12 @@ fn scales(metric: Metric, x: ArrayView2<f64>, y: ArrayView2<f64>) -> Vec<f64> {
                 let (a, b) = (y.row(m), x.row(m + n));
                 total += match metric {
                     Metric::Ccs => a.iter().zip(b).map(|(p, q)| (p * q).abs()).sum::<f64>(),
-                    Metric::Sse => a.iter().zip(b).zip(&c).map(|((p, q), c)| (p - c).powi(2) + (q - c).powi(2)).sum(),
+                    Metric::Sse => a
+                        .iter()
+                        .zip(b)
+                        .zip(&c)
+                        .map(|((p, q), c)| (p - c).powi(2) + (q - c).powi(2))
+                        .sum(),
                     Metric::Cos => 1.0,
                 };
             }
@@ -35,7 +42,10 @@ fn assert_fft_matches(metric: Metric, x: &Array2<f64>, y: &Array2<f64>) {
     let fft = similarity(x.view(), y.view(), metric, Method::Fft).unwrap();
     let scale = scales(metric, x.view(), y.view());
     for (n, ((a, b), s)) in direct.iter().zip(&fft).zip(&scale).enumerate() {
-        assert!((a - b).abs() <= 1e-9 * s + 1e-300, "{metric} offset {n}: direct {a} fft {b} scale {s}");
+        assert!(
+            (a - b).abs() <= 1e-9 * s + 1e-300,
+            "{metric} offset {n}: direct {a} fft {b} scale {s}"
+        );
     }
 }
 
@@ -59,7 +69,9 @@ proptest! {
 #[test]
 fn fft_equals_direct_on_long_blocks_and_constant_stretches() {
     let t = 40_000;
-    let mut x = Array2::from_shape_fn((t, 3), |(r, c)| 1e3 + 1e-3 * ((r * (c + 3)) as f64 * 0.001).sin());
+    let mut x = Array2::from_shape_fn((t, 3), |(r, c)| {
+        1e3 + 1e-3 * ((r * (c + 3)) as f64 * 0.001).sin()
+    });
     x.slice_mut(s![5000..9000, ..]).fill(1e3); // zero tangents
     let y = x.slice(s![4000..6000, ..]).to_owned();
     for metric in Metric::ALL {
@@ -70,19 +82,44 @@ fn fft_equals_direct_on_long_blocks_and_constant_stretches() {
 #[test]
 fn results_do_not_depend_on_thread_count() {
     let t = 300_000;
-    let x = Array2::from_shape_fn((t, 3), |(r, c)| ((r as f64) * 0.0007 * (c + 1) as f64).sin() + 1e-3 * ((r * 7919 + c) % 101) as f64);
-    let ys: Vec<Array2<f64>> = (0..4).map(|i| x.slice(s![i * 50_000..i * 50_000 + 1500 + 300 * i, ..]).to_owned()).collect();
+    let x = Array2::from_shape_fn((t, 3), |(r, c)| {
+        ((r as f64) * 0.0007 * (c + 1) as f64).sin() + 1e-3 * ((r * 7919 + c) % 101) as f64
+    });
+    let ys: Vec<Array2<f64>> = (0..4)
+        .map(|i| {
+            x.slice(s![i * 50_000..i * 50_000 + 1500 + 300 * i, ..])
+                .to_owned()
+        })
+        .collect();
     let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
     for metric in Metric::ALL {
         for mode in [Mode::Fill, Mode::Gaps] {
             let run = |threads| {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-                pool.install(|| Segmenter { metric, mode, method: Method::Fft, ..Default::default() }.segment(x.view(), &views).unwrap())
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    Segmenter {
+                        metric,
+                        mode,
+                        method: Method::Fft,
+                        ..Default::default()
+                    }
+                    .segment(x.view(), &views)
+                    .unwrap()
+                })
             };
             let (a, b, c) = (run(1), run(2), run(3));
             assert_eq!(a.labels, b.labels);
             assert_eq!(a.labels, c.labels);
-            let bits = |s: &pfcs_core::Segmentation| s.scores().unwrap().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            let bits = |s: &pfcs_core::Segmentation| {
+                s.scores()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            };
             assert_eq!(bits(&a), bits(&b), "{metric} {mode}");
             assert_eq!(bits(&a), bits(&c), "{metric} {mode}");
         }
@@ -95,11 +132,29 @@ fn identical_sub_tasks_tie_to_the_lowest_index() {
     let y = x.slice(s![50..90, ..]).to_owned();
     for metric in Metric::ALL {
         for method in [Method::Direct, Method::Fft] {
-            let fill = Segmenter { metric, mode: Mode::Fill, method, ..Default::default() }.segment(x.view(), &[y.view(), y.view()]).unwrap();
+            let fill = Segmenter {
+                metric,
+                mode: Mode::Fill,
+                method,
+                ..Default::default()
+            }
+            .segment(x.view(), &[y.view(), y.view()])
+            .unwrap();
             assert!(fill.labels.iter().all(|&l| l == 0), "{metric} {method}");
-            let gaps = Segmenter { metric, mode: Mode::Gaps, method, ..Default::default() }.segment(x.view(), &[y.view(), y.view()]).unwrap();
+            let gaps = Segmenter {
+                metric,
+                mode: Mode::Gaps,
+                method,
+                ..Default::default()
+            }
+            .segment(x.view(), &[y.view(), y.view()])
+            .unwrap();
             // The first copy takes its best window; the second copy goes next to it.
-            assert_eq!(gaps.labels.iter().filter(|&&l| l == 0).count(), 40, "{metric} {method}");
+            assert_eq!(
+                gaps.labels.iter().filter(|&&l| l == 0).count(),
+                40,
+                "{metric} {method}"
+            );
             assert!(gaps.labels.iter().any(|&l| l == 1), "{metric} {method}");
         }
     }
@@ -107,12 +162,18 @@ fn identical_sub_tasks_tie_to_the_lowest_index() {
 
 #[test]
 fn each_metric_finds_an_exact_copy() {
-    let x = Array2::from_shape_fn((500, 3), |(r, c)| ((r * (c + 2)) as f64 * 0.013).sin() * (1.0 + c as f64));
+    let x = Array2::from_shape_fn((500, 3), |(r, c)| {
+        ((r * (c + 2)) as f64 * 0.013).sin() * (1.0 + c as f64)
+    });
     let y = x.slice(s![210..290, ..]).to_owned();
     for metric in [Metric::Sse, Metric::Cos] {
         for method in [Method::Direct, Method::Fft] {
             let s = similarity(x.view(), y.view(), metric, method).unwrap();
-            let best = s.iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+            let best =
+                s.iter().enumerate().fold(
+                    (0, f64::NEG_INFINITY),
+                    |b, (i, &v)| if v > b.1 { (i, v) } else { b },
+                );
             assert_eq!(best.0, 210, "{metric} {method}");
         }
     }
@@ -122,15 +183,56 @@ fn each_metric_finds_an_exact_copy() {
 fn bad_input_is_an_error_not_a_panic() {
     let x = Array2::<f64>::zeros((10, 2));
     let y = Array2::<f64>::zeros((3, 2));
-    let seg = |metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]| Segmenter { metric, ..Default::default() }.segment(x, ys).map(|_| ());
-    assert_eq!(seg(Metric::Cos, Array2::zeros((0, 2)).view(), &[y.view()]), Err(Error::EmptyDemo));
-    assert_eq!(seg(Metric::Cos, Array2::zeros((5, 0)).view(), &[Array2::zeros((2, 0)).view()]), Err(Error::NoDimensions));
+    let seg = |metric, x: ArrayView2<f64>, ys: &[ArrayView2<f64>]| {
+        Segmenter {
+            metric,
+            ..Default::default()
+        }
+        .segment(x, ys)
+        .map(|_| ())
+    };
+    assert_eq!(
+        seg(Metric::Cos, Array2::zeros((0, 2)).view(), &[y.view()]),
+        Err(Error::EmptyDemo)
+    );
+    assert_eq!(
+        seg(
+            Metric::Cos,
+            Array2::zeros((5, 0)).view(),
+            &[Array2::zeros((2, 0)).view()]
+        ),
+        Err(Error::NoDimensions)
+    );
     assert_eq!(seg(Metric::Cos, x.view(), &[]), Err(Error::NoSubtasks));
-    assert!(matches!(seg(Metric::Cos, x.view(), &[Array2::zeros((3, 3)).view()]), Err(Error::DimensionMismatch { subtask: 0, expected: 2, found: 3 })));
-    assert!(matches!(seg(Metric::Cos, x.view(), &[y.view(), Array2::zeros((1, 2)).view()]), Err(Error::SubtaskTooShort { subtask: 1, .. })));
+    assert!(matches!(
+        seg(Metric::Cos, x.view(), &[Array2::zeros((3, 3)).view()]),
+        Err(Error::DimensionMismatch {
+            subtask: 0,
+            expected: 2,
+            found: 3
+        })
+    ));
+    assert!(matches!(
+        seg(
+            Metric::Cos,
+            x.view(),
+            &[y.view(), Array2::zeros((1, 2)).view()]
+        ),
+        Err(Error::SubtaskTooShort { subtask: 1, .. })
+    ));
     assert!(seg(Metric::Ccs, x.view(), &[Array2::zeros((1, 2)).view()]).is_ok());
-    assert!(matches!(seg(Metric::Sse, x.view(), &[Array2::zeros((0, 2)).view()]), Err(Error::SubtaskTooShort { .. })));
-    assert!(matches!(seg(Metric::Sse, x.view(), &[Array2::zeros((11, 2)).view()]), Err(Error::SubtaskTooLong { subtask: 0, len: 11, demo_len: 10 })));
+    assert!(matches!(
+        seg(Metric::Sse, x.view(), &[Array2::zeros((0, 2)).view()]),
+        Err(Error::SubtaskTooShort { .. })
+    ));
+    assert!(matches!(
+        seg(Metric::Sse, x.view(), &[Array2::zeros((11, 2)).view()]),
+        Err(Error::SubtaskTooLong {
+            subtask: 0,
+            len: 11,
+            demo_len: 10
+        })
+    ));
     let mut bad = x.clone();
     bad[[4, 1]] = f64::NAN;
     let e = seg(Metric::Sse, bad.view(), &[y.view()]).unwrap_err();
@@ -140,7 +242,13 @@ fn bad_input_is_an_error_not_a_panic() {
     for metric in [Metric::Ccs, Metric::Sse] {
         let mut h = huge.clone();
         h[[3, 0]] = -1e200;
-        assert!(matches!(seg(metric, h.view(), &[huge.slice(s![..3, ..])]), Err(Error::Overflow { subtask: 0 })), "{metric}");
+        assert!(
+            matches!(
+                seg(metric, h.view(), &[huge.slice(s![..3, ..])]),
+                Err(Error::Overflow { subtask: 0 })
+            ),
+            "{metric}"
+        );
     }
     let e = "cross".parse::<Metric>().unwrap_err().to_string();
     assert!(e.contains("ccs, sse, cos"), "{e}");
@@ -175,9 +283,23 @@ fn strided_and_fortran_views_give_the_same_curves() {
 #[test]
 fn labels_only_equals_the_full_segmentation() {
     // Long enough for several pieces of the labels-only path, with sub-tasks of mixed length.
-    for (t, lens) in [(700_000usize, vec![3000usize, 1700, 40]), (600_000, vec![3, 5]), (5_000, vec![4_999, 2]), (30, vec![30, 7])] {
-        let x = Array2::from_shape_fn((t, 3), |(r, c)| ((r as f64) * 0.0011 * (c + 1) as f64).sin() + 1e-3 * ((r * 31 + c) % 97) as f64);
-        let ys: Vec<Array2<f64>> = lens.iter().enumerate().map(|(i, &l)| x.slice(s![(i * 977) % (t - l + 1)..(i * 977) % (t - l + 1) + l, ..]).to_owned()).collect();
+    for (t, lens) in [
+        (700_000usize, vec![3000usize, 1700, 40]),
+        (600_000, vec![3, 5]),
+        (5_000, vec![4_999, 2]),
+        (30, vec![30, 7]),
+    ] {
+        let x = Array2::from_shape_fn((t, 3), |(r, c)| {
+            ((r as f64) * 0.0011 * (c + 1) as f64).sin() + 1e-3 * ((r * 31 + c) % 97) as f64
+        });
+        let ys: Vec<Array2<f64>> = lens
+            .iter()
+            .enumerate()
+            .map(|(i, &l)| {
+                x.slice(s![(i * 977) % (t - l + 1)..(i * 977) % (t - l + 1) + l, ..])
+                    .to_owned()
+            })
+            .collect();
         let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
         for metric in Metric::ALL {
             if metric == Metric::Cos && lens.iter().any(|&l| l < 2) {
@@ -187,9 +309,18 @@ fn labels_only_equals_the_full_segmentation() {
                 if method == Method::Direct && t * lens.iter().max().unwrap() > 10_000_000 {
                     continue; // the definition at this size is slow
                 }
-                let seg = Segmenter { metric, mode: Mode::Fill, method, ..Default::default() };
+                let seg = Segmenter {
+                    metric,
+                    mode: Mode::Fill,
+                    method,
+                    ..Default::default()
+                };
                 let full = seg.segment(x.view(), &views).unwrap().labels;
-                assert_eq!(seg.labels(x.view(), &views).unwrap(), full, "{metric} {method} T={t}");
+                assert_eq!(
+                    seg.labels(x.view(), &views).unwrap(),
+                    full,
+                    "{metric} {method} T={t}"
+                );
             }
         }
     }

@@ -6,12 +6,27 @@
 //! The case count is proptest's: `PROPTEST_CASES=20000 cargo test -p pfcs-core --release --test fuzz`.
 
 use ndarray::{s, Array2, ArrayView1, ArrayView2, ShapeBuilder};
-use pfcs_core::{fill, gaps, score_matrix, segments, similarity, validate, Method, Metric, Mode, Segmenter, UNLABELLED};
+use pfcs_core::{
+    fill, gaps, score_matrix, segments, similarity, validate, Method, Metric, Mode, Segmenter,
+    UNLABELLED,
+};
 use proptest::prelude::*;
 
 const SPECIAL: [f64; 14] = [
-    f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MAX, f64::MIN, 1e200, -1e200, 1e154,
-    f64::MIN_POSITIVE, 5e-324, -5e-324, 1e-310, -0.0, 0.0,
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::MAX,
+    f64::MIN,
+    1e200,
+    -1e200,
+    1e154,
+    f64::MIN_POSITIVE,
+    5e-324,
+    -5e-324,
+    1e-310,
+    -0.0,
+    0.0,
 ];
 
 fn value() -> impl Strategy<Value = f64> {
@@ -57,9 +72,23 @@ impl Matrix {
 }
 
 fn matrix(max_rows: usize, cols: impl Strategy<Value = usize>) -> impl Strategy<Value = Matrix> {
-    (0..=max_rows, cols, prop::sample::select(vec![Layout::Standard, Layout::Standard, Layout::Fortran, Layout::Reversed, Layout::EveryOther]))
+    (
+        0..=max_rows,
+        cols,
+        prop::sample::select(vec![
+            Layout::Standard,
+            Layout::Standard,
+            Layout::Fortran,
+            Layout::Reversed,
+            Layout::EveryOther,
+        ]),
+    )
         .prop_flat_map(|(r, c, layout)| {
-            let stored = if matches!(layout, Layout::EveryOther) { 2 * r } else { r };
+            let stored = if matches!(layout, Layout::EveryOther) {
+                2 * r
+            } else {
+                r
+            };
             values(stored * c).prop_map(move |v| {
                 let data = if matches!(layout, Layout::Fortran) {
                     Array2::from_shape_vec((stored, c).f(), v).unwrap()
@@ -76,17 +105,33 @@ fn matrix(max_rows: usize, cols: impl Strategy<Value = usize>) -> impl Strategy<
 fn problem() -> impl Strategy<Value = (Matrix, Vec<Matrix>)> {
     (0usize..4).prop_flat_map(|d| {
         let d_any = prop_oneof![8 => Just(d), 1 => 0usize..5];
-        (matrix(24, Just(d)), prop::collection::vec(matrix(26, d_any), 0..5))
+        (
+            matrix(24, Just(d)),
+            prop::collection::vec(matrix(26, d_any), 0..5),
+        )
     })
 }
 
-fn check_ok(seg: &pfcs_core::Segmentation, mode: Mode, t: usize, lens: &[usize]) -> Result<(), TestCaseError> {
+fn check_ok(
+    seg: &pfcs_core::Segmentation,
+    mode: Mode,
+    t: usize,
+    lens: &[usize],
+) -> Result<(), TestCaseError> {
     let m = lens.len();
     prop_assert_eq!(seg.labels.len(), t);
-    prop_assert!(seg.labels.iter().all(|&l| l >= UNLABELLED && l < m as i64), "labels {:?}", seg.labels);
+    prop_assert!(
+        seg.labels.iter().all(|&l| l >= UNLABELLED && l < m as i64),
+        "labels {:?}",
+        seg.labels
+    );
     let scores = seg.scores().unwrap();
     prop_assert_eq!(scores.dim(), (t, m));
-    prop_assert!(scores.iter().all(|v| v.is_finite()), "Q not finite: {:?}", scores);
+    prop_assert!(
+        scores.iter().all(|v| v.is_finite()),
+        "Q not finite: {:?}",
+        scores
+    );
     prop_assert_eq!(seg.curves.len(), m);
     for (c, &len) in seg.curves.iter().zip(lens) {
         prop_assert_eq!(c.len(), t - len + 1);
@@ -101,17 +146,34 @@ fn check_ok(seg: &pfcs_core::Segmentation, mode: Mode, t: usize, lens: &[usize])
     }
     // The runs of the result are scored from the curves; they equal the runs scored from Q.
     let from_q = segments(seg.labels.view(), scores.view()).unwrap();
-    prop_assert_eq!(seg.segments().iter().map(|r| (r.label, r.start, r.stop)).collect::<Vec<_>>(),
-        from_q.iter().map(|r| (r.label, r.start, r.stop)).collect::<Vec<_>>());
+    prop_assert_eq!(
+        seg.segments()
+            .iter()
+            .map(|r| (r.label, r.start, r.stop))
+            .collect::<Vec<_>>(),
+        from_q
+            .iter()
+            .map(|r| (r.label, r.start, r.stop))
+            .collect::<Vec<_>>()
+    );
     for (a, b) in seg.segments().iter().zip(&from_q) {
-        prop_assert!(a.score == b.score || (a.score.is_nan() && b.score.is_nan()), "{} vs {}", a.score, b.score);
+        prop_assert!(
+            a.score == b.score || (a.score.is_nan() && b.score.is_nan()),
+            "{} vs {}",
+            a.score,
+            b.score
+        );
     }
     check_runs(seg.labels.view(), scores.view(), true)
 }
 
 /// Runs tile `0..labels.len()` and carry the labels; labels out of range or of the wrong
 /// length are an `Err`.
-fn check_runs(labels: ArrayView1<i64>, scores: ArrayView2<f64>, exact: bool) -> Result<(), TestCaseError> {
+fn check_runs(
+    labels: ArrayView1<i64>,
+    scores: ArrayView2<f64>,
+    exact: bool,
+) -> Result<(), TestCaseError> {
     let runs = match segments(labels, scores) {
         Ok(runs) => runs,
         Err(_) => {
@@ -124,7 +186,10 @@ fn check_runs(labels: ArrayView1<i64>, scores: ArrayView2<f64>, exact: bool) -> 
     for r in &runs {
         prop_assert_eq!(r.start, pos);
         prop_assert!(r.stop > r.start);
-        prop_assert!(labels.slice(s![r.start..r.stop]).iter().all(|&l| l == labels[r.start]));
+        prop_assert!(labels
+            .slice(s![r.start..r.stop])
+            .iter()
+            .all(|&l| l == labels[r.start]));
         if let Some(l) = r.label {
             prop_assert!(l < scores.ncols());
             prop_assert!(l as i64 == labels[r.start]);
@@ -271,7 +336,12 @@ fn a_result_that_cannot_be_addressed_is_refused_up_front() {
     let huge = ArrayView2::from_shape((1usize << 62, 1).strides((0, 1)), &one[..]).unwrap();
     let sub = ArrayView2::from_shape((3, 1).strides((0, 1)), &one[..]).unwrap();
     for metric in Metric::ALL {
-        let e = Segmenter { metric, ..Default::default() }.segment(huge, &[sub, sub]).unwrap_err();
+        let e = Segmenter {
+            metric,
+            ..Default::default()
+        }
+        .segment(huge, &[sub, sub])
+        .unwrap_err();
         assert!(matches!(e, pfcs_core::Error::TooLarge { .. }), "{e}");
         assert!(e.to_string().contains("bytes"), "{e}");
     }

@@ -17,8 +17,17 @@ fn py_error(e: pfcs_core::Error, name: &dyn Fn(usize) -> String) -> PyErr {
     }
 }
 
+/// How messages name sub-task `i`: by the caller's name, else by index.
+fn subtask_name(names: Option<&[String]>, i: usize) -> String {
+    match names.and_then(|n| n.get(i)) {
+        Some(name) => format!("sub-task '{name}'"),
+        None => format!("sub-task {i}"),
+    }
+}
+
 fn parse<T: std::str::FromStr<Err = pfcs_core::Error>>(s: &str) -> PyResult<T> {
-    s.parse().map_err(|e| py_error(e, &|i| format!("sub-task {i}")))
+    s.parse()
+        .map_err(|e| py_error(e, &|i| format!("sub-task {i}")))
 }
 
 /// similarity(demo, subtask, metric, method, memory_limit) -> ndarray
@@ -34,7 +43,12 @@ fn similarity<'py>(
     method: &str,
     memory_limit: Option<u128>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let segmenter = Segmenter { metric: parse(metric)?, method: parse(method)?, memory_limit, ..Default::default() };
+    let segmenter = Segmenter {
+        metric: parse(metric)?,
+        method: parse(method)?,
+        memory_limit,
+        ..Default::default()
+    };
     let (x, y) = (demo.as_array(), subtask.as_array());
     let mut curves = py
         .detach(|| segmenter.curves(x, &[y]))
@@ -44,7 +58,11 @@ fn similarity<'py>(
 
 /// The arrays of one segmentation: labels, curves, and the runs as (label, start, stop,
 /// score) tuples.
-type Arrays<'py> = (Bound<'py, PyArray1<i64>>, Vec<Bound<'py, PyArray1<f64>>>, Vec<(i64, usize, usize, f64)>);
+type Arrays<'py> = (
+    Bound<'py, PyArray1<i64>>,
+    Vec<Bound<'py, PyArray1<f64>>>,
+    Vec<(i64, usize, usize, f64)>,
+);
 
 /// segment(demo, subtasks, names, metric, mode, method, memory_limit) -> (labels, curves, runs)
 #[pyfunction]
@@ -60,8 +78,12 @@ fn segment<'py>(
     method: &str,
     memory_limit: Option<u128>,
 ) -> PyResult<Arrays<'py>> {
-    let segmenter =
-        Segmenter { metric: parse(metric)?, mode: parse(mode)?, method: parse(method)?, memory_limit };
+    let segmenter = Segmenter {
+        metric: parse(metric)?,
+        mode: parse(mode)?,
+        method: parse(method)?,
+        memory_limit,
+    };
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let (seg, runs) = py
@@ -70,15 +92,17 @@ fn segment<'py>(
             let runs = seg.segments();
             Ok((seg, runs))
         })
-        .map_err(|e| {
-            py_error(e, &|i| match names.as_ref().and_then(|n| n.get(i)) {
-                Some(name) => format!("sub-task '{name}'"),
-                None => format!("sub-task {i}"),
-            })
-        })?;
+        .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     let runs = runs
         .into_iter()
-        .map(|s| (s.label.map_or(pfcs_core::UNLABELLED, |l| l as i64), s.start, s.stop, s.score))
+        .map(|s| {
+            (
+                s.label.map_or(pfcs_core::UNLABELLED, |l| l as i64),
+                s.start,
+                s.stop,
+                s.score,
+            )
+        })
         .collect();
     let curves = seg.curves.into_iter().map(|c| c.into_pyarray(py)).collect();
     Ok((seg.labels.into_pyarray(py), curves, runs))
@@ -98,15 +122,17 @@ fn labels<'py>(
     mode: &str,
     method: &str,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    let segmenter = Segmenter { metric: parse(metric)?, mode: parse(mode)?, method: parse(method)?, memory_limit: None };
+    let segmenter = Segmenter {
+        metric: parse(metric)?,
+        mode: parse(mode)?,
+        method: parse(method)?,
+        memory_limit: None,
+    };
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
-    let z = py.detach(|| segmenter.labels(x, &ys)).map_err(|e| {
-        py_error(e, &|i| match names.as_ref().and_then(|n| n.get(i)) {
-            Some(name) => format!("sub-task '{name}'"),
-            None => format!("sub-task {i}"),
-        })
-    })?;
+    let z = py
+        .detach(|| segmenter.labels(x, &ys))
+        .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     Ok(z.into_pyarray(py))
 }
 
@@ -122,8 +148,10 @@ fn score_matrix<'py>(
     let views: Vec<_> = curves.iter().map(|c| c.as_array()).collect();
     let q = py
         .detach(|| {
-            let owned: Vec<std::borrow::Cow<[f64]>> =
-                views.iter().map(|v| v.as_slice().map_or_else(|| v.to_vec().into(), Into::into)).collect();
+            let owned: Vec<std::borrow::Cow<[f64]>> = views
+                .iter()
+                .map(|v| v.as_slice().map_or_else(|| v.to_vec().into(), Into::into))
+                .collect();
             let slices: Vec<&[f64]> = owned.iter().map(|c| c.as_ref()).collect();
             pfcs_core::score_matrix(&slices, demo_len)
         })
