@@ -221,6 +221,17 @@ fn check_shapes(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f6
     if d == 0 {
         return Err(Error::NoDimensions);
     }
+    check_subtasks(metric, d, subtasks, Some(t))
+}
+
+/// Sub-task sizes against the dimensions `d` and, where known, the demonstration's length;
+/// shared with the streaming segmenter, which has no demonstration up front.
+pub(crate) fn check_subtasks(
+    metric: Metric,
+    d: usize,
+    subtasks: &[ArrayView2<f64>],
+    demo_len: Option<usize>,
+) -> Result<()> {
     if subtasks.is_empty() {
         return Err(Error::NoSubtasks);
     }
@@ -241,7 +252,7 @@ fn check_shapes(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f6
                 metric: metric.name(),
             });
         }
-        if len > t {
+        if let Some(t) = demo_len.filter(|&t| len > t) {
             return Err(Error::SubtaskTooLong {
                 subtask: i,
                 len,
@@ -255,6 +266,11 @@ fn check_shapes(metric: Metric, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f6
 /// Every value finite.
 fn check_values(demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> Result<()> {
     finite(demo, Input::Demo)?;
+    check_subtask_values(subtasks)
+}
+
+/// Every sub-task value finite.
+pub(crate) fn check_subtask_values(subtasks: &[ArrayView2<f64>]) -> Result<()> {
     for (i, y) in subtasks.iter().enumerate() {
         finite(*y, Input::Subtask(i))?;
     }

@@ -98,6 +98,7 @@ use ndarray::Array2;
 use crate::correlate::window_sum;
 use crate::error::{Error, Input, Result};
 use crate::metric::{unit_tangent, unit_tangents, Metric};
+use crate::segment::{check_subtask_values, check_subtasks};
 
 /// A sub-task found in the stream: samples `start .. stop` (exclusive, counted from the
 /// first sample pushed since creation or the last [`StreamSegmenter::finish`]).
@@ -174,32 +175,9 @@ impl StreamSegmenter {
         if d == 0 {
             return Err(Error::NoDimensions);
         }
-        for (i, y) in subtasks.iter().enumerate() {
-            let (len, dy) = y.dim();
-            if dy != d {
-                return Err(Error::DimensionMismatch {
-                    subtask: i,
-                    expected: d,
-                    found: dy,
-                });
-            }
-            if len < metric.min_len() {
-                return Err(Error::SubtaskTooShort {
-                    subtask: i,
-                    len,
-                    min: metric.min_len(),
-                    metric: metric.name(),
-                });
-            }
-            if let Some(((row, col), &value)) = y.indexed_iter().find(|(_, v)| !v.is_finite()) {
-                return Err(Error::NonFinite {
-                    input: Input::Subtask(i),
-                    row,
-                    col,
-                    value,
-                });
-            }
-        }
+        let views: Vec<_> = subtasks.iter().map(|y| y.view()).collect();
+        check_subtasks(metric, d, &views, None)?;
+        check_subtask_values(&views)?;
         let lens: Vec<usize> = subtasks.iter().map(|y| y.nrows()).collect();
         let templates = subtasks
             .iter()

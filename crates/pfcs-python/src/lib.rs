@@ -25,6 +25,21 @@ fn subtask_name(names: Option<&[String]>, i: usize) -> String {
     }
 }
 
+/// The core's choices, parsed from their names.
+fn segmenter(
+    metric: &str,
+    mode: &str,
+    method: &str,
+    memory_limit: Option<u128>,
+) -> PyResult<Segmenter> {
+    Ok(Segmenter {
+        metric: parse(metric)?,
+        mode: parse(mode)?,
+        method: parse(method)?,
+        memory_limit,
+    })
+}
+
 fn parse<T: std::str::FromStr<Err = pfcs_core::Error>>(s: &str) -> PyResult<T> {
     s.parse()
         .map_err(|e| py_error(e, &|i| format!("sub-task {i}")))
@@ -78,12 +93,7 @@ fn segment<'py>(
     method: &str,
     memory_limit: Option<u128>,
 ) -> PyResult<Arrays<'py>> {
-    let segmenter = Segmenter {
-        metric: parse(metric)?,
-        mode: parse(mode)?,
-        method: parse(method)?,
-        memory_limit,
-    };
+    let segmenter = segmenter(metric, mode, method, memory_limit)?;
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let (seg, runs) = py
@@ -122,12 +132,7 @@ fn labels<'py>(
     mode: &str,
     method: &str,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    let segmenter = Segmenter {
-        metric: parse(metric)?,
-        mode: parse(mode)?,
-        method: parse(method)?,
-        memory_limit: None,
-    };
+    let segmenter = segmenter(metric, mode, method, None)?;
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let z = py
