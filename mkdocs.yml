@@ -34,6 +34,7 @@ nav:
   - Getting started: getting-started.md
   - The method: method.md
   - Command line: cli.md
+  - Multi-channel demonstrations: channels.md
   - API reference: api.md
   - Reproducing the paper: reproduction.md
   - Benchmarks: benchmarks.md

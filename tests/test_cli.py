@@ -88,3 +88,67 @@ def test_reproduce_writes_the_figures_and_json(tmp_path, capsys):
         assert p.stat().st_size > 10_000, p
     numbers = json.loads((tmp_path / "t.json").read_text())
     assert numbers["smoothed/cos/gaps"]["percent"] == [72.62, 96.25, 95.05, 94.52, 95.33, 91.8]
+
+
+def _write_fetch(path, positions, aperture):
+    """A minimal Fetch recorder file: every channel on the same 45 Hz clock."""
+    h5py = pytest.importorskip("h5py")
+    T = len(positions)
+    ns = np.arange(T, dtype=np.int64) * 22_222_222
+    stamps = np.c_[1_730_000_000 + ns // 1_000_000_000, ns % 1_000_000_000].astype(np.float64)
+    with h5py.File(path, "w") as h:
+        h["transform_info/transform_time"] = stamps
+        h["transform_info/transform_positions"] = positions
+        h["gripper_info/gripper_time"] = stamps
+        h["gripper_info/gripper_position"] = np.asarray(aperture, dtype=float).reshape(T, 1)
+
+
+@pytest.fixture
+def h5_files(tmp_path):
+    t = np.linspace(0, 1, 80)
+    right, up = np.c_[t, 0 * t, 0 * t], np.c_[0 * t, 0 * t, t]
+    open_, closed = np.full(80, 0.06), np.full(80, 0.04)
+    _write_fetch(tmp_path / "demo.h5", np.r_[right, up + right[-1]], np.r_[open_, closed])
+    _write_fetch(tmp_path / "right.h5", right[:60], open_[:60])
+    _write_fetch(tmp_path / "up.h5", up[:60], closed[:60])
+    return tmp_path
+
+
+def test_segment_with_channels(h5_files, capsys):
+    f = h5_files
+    out = f / "r.json"
+    argv = ["segment", str(f / "demo.h5"), "-s", f"right={f / 'right.h5'}", "-s", f"up={f / 'up.h5'}", "--mode", "gaps"]
+    assert cli.main(argv + ["--channels", "position,gripper_closed", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "channels gripper_closed (divided by 0.5), position (divided by" in text and "x 4 dims" in text
+    labels = np.array(json.loads(out.read_text())["labels"])
+    assert set(labels[:80]) <= {0, -1} and (labels[:80] == 0).sum() == 60
+    assert set(labels[80:]) <= {1, -1} and (labels[80:] == 1).sum() == 60
+    # position only through --channels: the same segments as without it
+    assert cli.main(argv + ["--channels", "position", "--out", str(f / "p.json")]) == 0
+    assert cli.main(argv + ["--out", str(f / "n.json")]) == 0
+    capsys.readouterr()
+    assert json.loads((f / "p.json").read_text())["segments"][0]["stop"] == json.loads((f / "n.json").read_text())["segments"][0]["stop"]
+
+
+def test_segment_channels_errors(h5_files, files, capsys):
+    f = h5_files
+    assert cli.main(["segment", str(files / "demo.txt"), "-s", f"up={f / 'up.h5'}", "--channels", "position"]) == 2
+    err = capsys.readouterr().err
+    assert "--channels only applies to Fetch recorder .h5 files" in err and "demo.txt is not" in err
+    assert cli.main(["segment", str(f / "demo.h5"), "-s", f"up={f / 'up.h5'}", "--channels", "position", "--columns", "0"]) == 2
+    assert "--channels and --columns cannot be combined" in capsys.readouterr().err
+    assert cli.main(["segment", str(f / "demo.h5"), "-s", f"up={f / 'up.h5'}", "--channels", "position,elbow"]) == 2
+    assert "unknown channel 'elbow'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["segment", str(f / "demo.h5"), "-s", f"up={f / 'up.h5'}", "--channels", ","])
+
+
+@pytest.mark.requires_shared
+def test_reproduce_with_channels(capsys):
+    # position only is the paper's experiment, to the digit
+    result = table_setting.reproduce(channels=["position"])
+    assert result.paper_channels and result.matches_paper()
+    assert cli.main(["reproduce", "table-setting", "--channels", "position,gripper_closed"]) == 0
+    out = capsys.readouterr().out
+    assert "channels position, gripper_closed combined by the spread rule" in out and "shown for comparison" in out

@@ -537,3 +537,24 @@ def test_report_of_shared_layout_is_json_friendly(table_setting):
     # the data set object should be easy to summarise
     summary = {k: list(v.shape) for k, v in table_setting.full_tasks.items()}
     assert json.loads(json.dumps(summary))["fetch_recorded_demo_1730997119"] == [7338, 3]
+
+
+def test_load_channels_api_and_recording_paths(tmp_path):
+    # the multi-channel loader (tested in test_channels.py) is part of pfcs.io
+    for name in ("load_channels", "derived_channels", "DERIVED_CHANNELS", "CHANNEL_RESAMPLING", "GRIPPER_CLOSED_THRESHOLD"):
+        assert name in pio.__all__ and hasattr(pio, name)
+    assert pio.GRIPPER_CLOSED_THRESHOLD == 0.0499 and pio.derived_channels() == ("gripper_closed",)
+    ts = pio.TableSetting(
+        full_tasks={"fetch_recorded_demo_1730997119": np.zeros((3, 3))},
+        subtasks={"fetch_recorded_demo_1730996323": np.zeros((2, 3))},
+        subtask_class={"fetch_recorded_demo_1730996323": "plate"},
+        classes=("plate",), ground_truth={}, representatives={"plate": "fetch_recorded_demo_1730996323"},
+        data_dir=tmp_path,
+    )
+    want = tmp_path / "h5" / "fetch_recorded_demo_1730997119.h5"
+    for key in (1730997119, "1730997119", "fetch_recorded_demo_1730997119", "fetch_recorded_demo_1730997119.txt"):
+        assert ts.recording_path(key) == want
+    with pytest.raises(ValueError, match=r"unknown recording 'cup'.*1730997119"):
+        ts.recording_path("cup")
+    with pytest.raises(FileNotFoundError, match="fetch_recorded_demo_1730996323.h5"):
+        ts.channels(1730996323)

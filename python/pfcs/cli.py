@@ -74,6 +74,48 @@ def _add_recording_options(s: argparse.ArgumentParser) -> None:
     g.add_argument("--joints", type=lambda t: [j for j in t.split(",") if j], metavar="J1,J2", help="JointState topics: the joints to read, in this order")
 
 
+def _channels_arg(text: str) -> List[str]:
+    names = [c.strip() for c in text.split(",") if c.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected channel names separated by commas, got {text!r} (e.g. --channels position,gripper)")
+    return names
+
+
+def _channel_inputs(args: argparse.Namespace, paths: Sequence[str]):
+    """--channels: a loader of multi-channel .h5 inputs and a combiner, or None without the option."""
+    channels = getattr(args, "channels", None)
+    if channels is None:
+        return None
+    from . import io
+    from .channels import Demonstration, column_slices, combine
+
+    io._channel_list(channels)  # unknown names fail before any file is read
+    other = [p for p in paths if Path(p).suffix.lower() not in io._HDF5_SUFFIXES]
+    if other:
+        raise ValueError(
+            f"--channels only applies to Fetch recorder .h5 files, but {', '.join(other)} "
+            f"{'is' if len(other) == 1 else 'are'} not; give every input as .h5 or drop --channels"
+        )
+    if getattr(args, "columns", None) is not None:
+        raise ValueError("--channels and --columns cannot be combined; choose the data by --channels")
+
+    def load(path: str, smooth) -> Demonstration:
+        d = io.load_channels(path, channels)
+        if smooth.kind == "none":
+            return d
+        return Demonstration({c: smooth(a) for c, a in d.items()}, d.time)
+
+    def join(demo: Demonstration, subtasks: dict):
+        X, subs, scales = combine(demo, subtasks)
+        print("channels " + ", ".join(f"{c} (divided by {v:.6g})" for c, v in scales.items()) + ", combined by their spread in the sub-tasks")
+        cols = column_slices(demo).get("position")
+        if cols is None:
+            return X, subs, lambda A: A
+        return X, subs, lambda A: A[:, cols] * scales["position"]  # plots show the positions, in metres
+
+    return load, join
+
+
 def cmd_segment(args: argparse.Namespace) -> int:
     from . import io
     from .preprocess import parse_smoothing
@@ -81,8 +123,12 @@ def cmd_segment(args: argparse.Namespace) -> int:
     smooth = parse_smoothing(args.smooth)
 
     recording = _recording_options(args, [args.demo] + [f for _, f in args.subtask])
+    multi = _channel_inputs(args, [args.demo] + [f for _, f in args.subtask])
+    view = lambda A: A  # noqa: E731 - what --plot draws of a segmented array
 
     def load(path: str):
+        if multi is not None:
+            return multi[0](path, smooth)
         data = io.load(path, columns=args.columns, **recording(path))
         bad = np.argwhere(~np.isfinite(data))
         if bad.size:
@@ -101,6 +147,8 @@ def cmd_segment(args: argparse.Namespace) -> int:
             f"duplicate sub-task name(s) {', '.join(map(repr, twice))}; give each --subtask a distinct NAME"
         )
     subtasks = {name: load(path) for name, path in args.subtask}
+    if multi is not None:
+        demo, subtasks, view = multi[1](demo, subtasks)
     seg = segment(demo, subtasks, metric=args.metric, mode=args.mode, method=args.method)
     print(f"{args.demo}: {len(demo)} samples x {demo.shape[1]} dims, metric {seg.metric}, mode {seg.mode}, smoothing {smooth.spec}")
     print(_segments_table(seg))
@@ -110,7 +158,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
     if args.plot:
         from . import plot
 
-        plot.save(plot.trajectory(demo, seg, subtasks=subtasks, title=Path(args.demo).name), args.plot)
+        plot.save(plot.trajectory(view(demo), seg, subtasks={n: view(y) for n, y in subtasks.items()}, title=Path(args.demo).name), args.plot)
         print(f"wrote {args.plot}")
     return 0
 
@@ -163,7 +211,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments import table_setting
 
-    result = table_setting.reproduce(args.data)
+    channels = getattr(args, "channels", None)
+    result = table_setting.reproduce(args.data, channels=channels)
     print(result)
     if args.json:
         Path(args.json).write_text(json.dumps(result.to_dict(), indent=1))
@@ -171,7 +220,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.figures:
         for path in table_setting.figures(result, args.figures):
             print(f"wrote {path}")
-    return 0 if result.matches_paper() else 1
+    return 0 if result.matches_paper() or not result.paper_channels else 1
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -206,6 +255,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
     s.add_argument("--out", metavar="FILE", help="write the result to .json (segments and labels) or .csv (segments)")
     s.add_argument("--plot", metavar="FILE", help="write a trajectory figure (.png or .pdf)")
+    s.add_argument("--channels", type=_channels_arg, default=None, metavar="C1,C2",
+                   help="Fetch .h5 inputs: channels to segment together, e.g. position,gripper (resampled onto the "
+                        "position clock, each divided by its spread in the sub-tasks); see pfcs.io.load_channels")
     _add_recording_options(s)
     s.set_defaults(func=cmd_segment)
 
@@ -236,6 +288,9 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--data", metavar="DIR", help="the data/table-setting directory (default: $PFCS_DATA_DIR or ../shared/data/table-setting)")
     r.add_argument("--figures", metavar="DIR", help="also write the paper's figures into DIR")
     r.add_argument("--json", metavar="FILE", help="write all numbers as JSON")
+    r.add_argument("--channels", type=_channels_arg, default=None, metavar="C1,C2",
+                   help="segment these channels of the raw recordings, e.g. position,gripper_closed (default: position, "
+                        "the paper's experiment); combined by their spread in the templates")
     r.set_defaults(func=cmd_reproduce)
 
     d = sub.add_parser("demo", help="the handwriting experiment on LASA shapes (ships with the package)", description=(

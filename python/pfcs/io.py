@@ -6,6 +6,8 @@
   as a float64 array of shape ``(T, d)``.
 * :func:`load_fetch_h5`, :func:`load_fetch_h5_time` -- channels and time stamps of
   the Fetch recorder's HDF5 files.
+* :func:`load_channels` -- several channels of a Fetch ``.h5`` file resampled onto one
+  clock, as a :class:`pfcs.channels.Demonstration`.
 * :func:`save` -- write ``.txt``, ``.csv``, ``.npy`` or ``.npz``.
 * :func:`load_table_setting` -- the paper's table-setting data set (4 full tasks,
   20 sub-tasks, sub-task classes, the published ground truth).
@@ -25,9 +27,12 @@ import os
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .channels import Demonstration
 
 __all__ = [
     "load",
@@ -36,6 +41,11 @@ __all__ = [
     "load_fetch_h5_time",
     "fetch_h5_channels",
     "FETCH_CHANNELS",
+    "load_channels",
+    "derived_channels",
+    "DERIVED_CHANNELS",
+    "CHANNEL_RESAMPLING",
+    "GRIPPER_CLOSED_THRESHOLD",
     "load_table_setting",
     "find_table_setting_dir",
     "TableSetting",
@@ -324,10 +334,41 @@ _CHANNEL_ALIASES = {
     "gripper_position": "gripper",
 }
 
+#: The gripper aperture at or below which the gripper is closed (the data README: "closed
+#: at about <= 0.0499").
+GRIPPER_CLOSED_THRESHOLD = 0.0499
+
+#: Channels :func:`load_channels` derives from recorded ones: name -> (source channel, rule).
+DERIVED_CHANNELS: Dict[str, Tuple[str, str]] = {
+    "gripper_closed": (
+        "gripper",
+        "1.0 where the gripper aperture is <= 0.0499 (closed), else 0.0; computed on the "
+        "gripper clock, then taken onto the target clock by zero-order hold",
+    ),
+}
+
+#: How :func:`load_channels` puts each channel onto the target clock: ``"linear"``
+#: (interpolation in time per column), ``"quaternion"`` (sign made continuous, then slerp)
+#: or ``"hold"`` (zero-order hold, for discrete channels).
+CHANNEL_RESAMPLING: Dict[str, str] = {
+    "position": "linear",
+    "orientation": "quaternion",
+    "joint_positions": "linear",
+    "joint_velocities": "linear",
+    "joint_effort": "linear",
+    "gripper": "linear",
+    "gripper_closed": "hold",
+}
+
 
 def fetch_h5_channels() -> Tuple[str, ...]:
     """Names of the channels :func:`load_fetch_h5` knows (see :data:`FETCH_CHANNELS`)."""
     return tuple(FETCH_CHANNELS)
+
+
+def derived_channels() -> Tuple[str, ...]:
+    """Names of the channels :func:`load_channels` derives (see :data:`DERIVED_CHANNELS`)."""
+    return tuple(DERIVED_CHANNELS)
 
 
 def _resolve_channel(channel: str, p: Path) -> Tuple[str, Optional[str]]:
@@ -494,6 +535,179 @@ def load_fetch_h5_time(
     if relative and len(sec):
         return (sec - sec[0]) + (nsec - nsec[0]) * 1e-9
     return sec + nsec * 1e-9
+
+
+def _load_channel_name(channel: Any, p: Optional[Path] = None, what: str = "channel") -> str:
+    """The canonical name of a channel :func:`load_channels` knows, or a clear error."""
+    valid = tuple(FETCH_CHANNELS) + tuple(DERIVED_CHANNELS)
+    where = f"'{p}': " if p is not None else ""
+    if not isinstance(channel, str) or not channel.strip():
+        raise ValueError(f"{where}{what} must be a non-empty channel name, got {channel!r}; valid: {', '.join(valid)}.")
+    name = channel.strip().lower()
+    name = _CHANNEL_ALIASES.get(name, name)
+    if name not in valid:
+        close = difflib.get_close_matches(name, valid, n=2)
+        hint = f" Did you mean {' or '.join(map(repr, close))}?" if close else ""
+        raise ValueError(
+            f"{where}unknown {what} {channel!r}; valid: {', '.join(valid)} "
+            f"(aliases: {', '.join(sorted(_CHANNEL_ALIASES))}).{hint}"
+        )
+    return name
+
+
+def _channel_list(channels: Any, p: Optional[Path] = None) -> List[str]:
+    """Canonical channel names of `channels` (a comma-separated string or a sequence)."""
+    where = f"'{p}': " if p is not None else ""
+    if channels is None:
+        raise ValueError(f"{where}no channels given; e.g. channels=('position', 'gripper').")
+    items = channels.split(",") if isinstance(channels, str) else list(channels)
+    names = [_load_channel_name(c, p) for c in items if not (isinstance(c, str) and not c.strip())]
+    if not names:
+        raise ValueError(f"{where}no channels given; e.g. channels=('position', 'gripper').")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"{where}channel(s) {', '.join(map(repr, twice))} given twice (names and aliases count as the same).")
+    return names
+
+
+def _stamps(h: Any, tset: str, p: Path) -> np.ndarray:
+    A = np.asarray(_h5_get(h, tset, p))
+    if A.ndim != 2 or A.shape[1] != 2 or A.dtype.kind not in "iuf" or len(A) == 0:
+        raise ValueError(
+            f"'{p}': '{tset}' has shape {A.shape} and dtype {A.dtype}; expected (T, 2) "
+            "(seconds, nanoseconds) pairs, T >= 1."
+        )
+    return A.astype(np.float64)
+
+
+def load_channels(
+    path: PathLike,
+    channels: Union[str, Sequence[str]] = ("position", "gripper"),
+    clock: str = "position",
+) -> "Demonstration":
+    """Several channels of a Fetch recorder HDF5 file, resampled onto one clock.
+
+    Each channel of the recorder has its own clock (see :func:`load_fetch_h5_time`);
+    this puts every requested channel onto the clock of `clock`, so that row ``n`` of
+    every channel is the same instant:
+
+    * **continuous channels** (``position``, ``joint_positions``, ``joint_velocities``,
+      ``joint_effort``, ``gripper`` aperture): linear interpolation in time, per column
+      (:func:`pfcs.channels.resample_linear`); before the first and after the last
+      sample the end values are held;
+    * **orientation** (quaternions): the sign is made continuous first (``q`` and ``-q``
+      are the same rotation; each sample is flipped into the hemisphere of the previous
+      one), then interpolated by SciPy's ``Slerp`` if SciPy is installed, else by
+      normalised linear interpolation (:func:`pfcs.channels.resample_quaternion`). On its
+      own clock it is only made sign-continuous;
+    * **derived, discrete** ``gripper_closed``: ``1.0`` where the gripper aperture is
+      ``<= 0.0499`` (:data:`GRIPPER_CLOSED_THRESHOLD`, the data README's "closed"),
+      else ``0.0``, computed on the gripper clock and then taken by zero-order hold
+      (each target sample takes the latest gripper sample at or before it; before the
+      first, the first): a state is never interpolated into values it does not take.
+
+    A channel whose own clock *is* the target clock is taken as recorded (no
+    resampling), so with the default ``clock="position"`` the ``position`` channel
+    equals the shared ``.txt`` files exactly. Of source samples with equal time stamps
+    (the transform clock repeats about a quarter of its rows) the last is used.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.h5``/``.hdf5`` file.
+    channels : str or sequence of str, default ("position", "gripper")
+        Channel names of :data:`FETCH_CHANNELS` (aliases such as ``joints`` allowed) or
+        of :data:`DERIVED_CHANNELS` (``gripper_closed``); a string is split on commas.
+        The result uses the canonical names, in this order.
+    clock : str, default "position"
+        The channel whose clock is the target (a derived channel means its source's).
+
+    Returns
+    -------
+    pfcs.channels.Demonstration
+        The channels as float64 ``(T, d_c)`` arrays, ``T`` the number of rows of the
+        clock; ``time`` is in seconds since the clock's first stamp.
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    ValueError
+        Unknown or repeated channel names (the valid ones are listed), a missing data
+        set, a clock that goes backwards, a channel whose row count differs from its
+        clock's, NaN/inf in a channel. Every message names the file.
+    ImportError
+        If h5py is not installed (``pip install pfcs[hdf5]``).
+
+    Examples
+    --------
+    >>> d = load_channels("h5/fetch_recorded_demo_1730997119.h5", ["position", "gripper_closed"])  # doctest: +SKIP
+    >>> d  # doctest: +SKIP
+    Demonstration(T=7338, 163.02 s, channels={position: 3, gripper_closed: 1})
+    """
+    from .channels import Demonstration, continuous_quaternions, resample_hold, resample_linear, resample_quaternion
+
+    p = _check_exists(path)
+    names = _channel_list(channels, p)
+    clock_name = _load_channel_name(clock, p, what="clock")
+    clock_src = DERIVED_CHANNELS[clock_name][0] if clock_name in DERIVED_CHANNELS else clock_name
+    clock_tset = FETCH_CHANNELS[clock_src][1]
+    out: Dict[str, np.ndarray] = {}
+    with _open_h5(p) as h:
+        raw = {clock_tset: _stamps(h, clock_tset, p)}
+        sec0, nsec0 = raw[clock_tset][0]
+        times: Dict[str, np.ndarray] = {}
+
+        def seconds(tset: str) -> np.ndarray:
+            if tset not in times:
+                A = raw[tset] if tset in raw else _stamps(h, tset, p)
+                t = (A[:, 0] - sec0) + (A[:, 1] - nsec0) * 1e-9
+                bad = np.flatnonzero(~np.isfinite(t))
+                if bad.size:
+                    raise ValueError(f"'{p}': '{tset}' has a non-finite time stamp at row {int(bad[0])}.")
+                back = np.flatnonzero(np.diff(t) < 0)
+                if back.size:
+                    i = int(back[0]) + 1
+                    raise ValueError(
+                        f"'{p}': the clock '{tset}' goes backwards at row {i} ({t[i - 1]:.9f} s -> {t[i]:.9f} s "
+                        "after its start); the samples must be in time order."
+                    )
+                times[tset] = t
+            return times[tset]
+
+        t_dst = seconds(clock_tset)
+        for name in names:
+            src = DERIVED_CHANNELS[name][0] if name in DERIVED_CHANNELS else name
+            dset, tset = FETCH_CHANNELS[src]
+            A = _as_2d_float(_h5_get(h, dset, p), p, what=f"data set '{dset}'")
+            t_src = seconds(tset)
+            if len(A) != len(t_src):
+                raise ValueError(
+                    f"'{p}': channel {name!r} has {len(A)} rows ('{dset}') but its clock '{tset}' has "
+                    f"{len(t_src)}; every sample needs a time stamp."
+                )
+            bad = np.argwhere(~np.isfinite(A))
+            if bad.size:
+                row, col = bad[0]
+                raise ValueError(
+                    f"'{p}': channel {name!r} ('{dset}') has {len(bad)} non-finite value(s), the first at row "
+                    f"{row}, column {col}; it cannot be resampled."
+                )
+            kind = CHANNEL_RESAMPLING[name]
+            if name == "gripper_closed":
+                A = (A <= GRIPPER_CLOSED_THRESHOLD).astype(np.float64)
+            own = tset == clock_tset
+            if kind == "quaternion":
+                if A.shape[1] != 4:
+                    raise ValueError(f"'{p}': channel {name!r} ('{dset}') has {A.shape[1]} columns, expected 4 (a quaternion).")
+                A = continuous_quaternions(A) if own else resample_quaternion(t_src, A, t_dst)
+            elif not own:
+                A = (resample_hold if kind == "hold" else resample_linear)(t_src, A, t_dst)
+            out[name] = A
+    try:
+        return Demonstration(out, time=t_dst)
+    except ValueError as exc:  # pragma: no cover - the checks above catch what it checks
+        raise ValueError(f"'{p}': {exc}") from None
 
 
 # ---------------------------------------------------------------------------
@@ -860,6 +1074,56 @@ class TableSetting:
     def templates(self) -> List[np.ndarray]:
         """The representative template of each class, in the order of `classes`."""
         return [self.subtasks[self.representatives[c]] for c in self.classes]
+
+    def recording_path(self, name_or_id: Union[str, int]) -> Path:
+        """The ``h5/`` recording of a full task or sub-task.
+
+        `name_or_id` is a file stem (``"fetch_recorded_demo_1730997119"``, a ``.txt`` or
+        ``.h5`` suffix is ignored) or its number (``1730997119``, as int or str).
+        """
+        text = str(name_or_id).strip()
+        for suffix in (".txt", ".h5"):
+            if text.endswith(suffix):
+                text = text[: -len(suffix)]
+        stem = f"fetch_recorded_demo_{text}" if text.isdigit() else text
+        known = list(self.full_tasks) + list(self.subtasks)
+        if stem not in known:
+            close = difflib.get_close_matches(stem, known, n=3)
+            raise ValueError(
+                f"unknown recording {name_or_id!r}; the data set has the full tasks "
+                + ", ".join(s[-10:] for s in self.full_tasks)
+                + " and 20 sub-tasks (fetch_recorded_demo_<N>)"
+                + (f"; did you mean {', '.join(map(repr, close))}?" if close else ".")
+            )
+        return Path(self.data_dir) / "h5" / f"{stem}.h5"
+
+    def channels(
+        self,
+        name_or_id: Union[str, int],
+        channels: Union[str, Sequence[str]] = ("position", "gripper"),
+        clock: str = "position",
+    ) -> "Demonstration":
+        """One recording (full task or sub-task) as a multi-channel Demonstration.
+
+        Reads ``h5/<stem>.h5`` with :func:`load_channels`; with the default clock the
+        ``position`` channel equals :attr:`full_tasks` / :attr:`subtasks` exactly. Needs h5py.
+
+        >>> ts = load_table_setting()  # doctest: +SKIP
+        >>> ts.channels(1730997119, ["position", "gripper_closed"]).dims  # doctest: +SKIP
+        {'position': 3, 'gripper_closed': 1}
+        """
+        return load_channels(self.recording_path(name_or_id), channels, clock)
+
+    def subtask_channels(
+        self,
+        channels: Union[str, Sequence[str]] = ("position", "gripper"),
+        clock: str = "position",
+    ) -> Dict[str, List["Demonstration"]]:
+        """Class -> the Demonstrations of all its sub-task recordings (4 each), in time order."""
+        return {
+            c: [self.channels(stem, channels, clock) for stem in self.subtasks if self.subtask_class[stem] == c]
+            for c in self.classes
+        }
 
 
 def _looks_like_table_setting(d: Path) -> bool:

@@ -36,6 +36,7 @@ mod metric;
 mod score;
 mod segment;
 mod stream;
+mod warp;
 
 pub use assign::{fill, fill_curves, gaps, gaps_curves, Mode, UNLABELLED};
 pub use correlate::Method;
@@ -44,3 +45,6 @@ pub use metric::Metric;
 pub use score::{score_matrix, score_rows};
 pub use segment::{result_bytes, segments, similarity, validate, Segment, Segmentation, Segmenter};
 pub use stream::{Detection, StreamSegmenter};
+pub use warp::{
+    auto_stride, block_mean, Occurrence, WarpSegment, Warper, FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES,
+};

@@ -293,7 +293,7 @@ pub fn result_bytes(demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> u128
     8 * (t * m + curves + copy)
 }
 
-fn finite(a: ArrayView2<f64>, input: Input) -> Result<()> {
+pub(crate) fn finite(a: ArrayView2<f64>, input: Input) -> Result<()> {
     let all_finite = a
         .axis_chunks_iter(Axis(0), 1 << 14)
         .into_par_iter()

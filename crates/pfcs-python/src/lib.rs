@@ -5,7 +5,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 
-use pfcs_core::{Method, Metric, Mode, Segmenter};
+use pfcs_core::{Method, Metric, Mode, Occurrence, Segmenter, Warper};
 
 /// A pfcs-core error as a `ValueError` (`MemoryError` for a result too large), naming
 /// sub-tasks by `name`.
@@ -141,6 +141,38 @@ fn labels<'py>(
     Ok(z.into_pyarray(py))
 }
 
+/// One warped segment: (class, template, start, stop, cost, runner-up cost).
+type WarpRow = (usize, usize, usize, usize, f64, f64);
+
+/// warp(demo, templates, classes, names, occurrence, stride) -> [(class, template, start, stop, cost, runner_up)]
+///
+/// One-stage dynamic time warping of class-labelled templates over the demonstration.
+#[pyfunction]
+#[pyo3(signature = (demo, templates, classes, names, occurrence, stride))]
+fn warp<'py>(
+    py: Python<'py>,
+    demo: PyReadonlyArray2<'py, f64>,
+    templates: Vec<PyReadonlyArray2<'py, f64>>,
+    classes: Vec<usize>,
+    names: Option<Vec<String>>,
+    occurrence: &str,
+    stride: usize,
+) -> PyResult<Vec<WarpRow>> {
+    let warper = Warper {
+        occurrence: parse::<Occurrence>(occurrence)?,
+        stride,
+    };
+    let x = demo.as_array();
+    let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
+    let segs = py
+        .detach(|| warper.segment(x, &ys, &classes))
+        .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
+    Ok(segs
+        .into_iter()
+        .map(|s| (s.class, s.template, s.start, s.stop, s.cost, s.runner_up))
+        .collect())
+}
+
 /// score_matrix(curves, demo_len) -> ndarray
 ///
 /// Q (T x M): per sample and sub-task the best similarity of a covering window.
@@ -171,6 +203,8 @@ fn _pfcs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(segment, m)?)?;
     m.add_function(wrap_pyfunction!(score_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(labels, m)?)?;
+    m.add_function(wrap_pyfunction!(warp, m)?)?;
+    m.add("OCCURRENCES", Occurrence::NAMES.to_vec())?;
     m.add("METRICS", Metric::NAMES.to_vec())?;
     m.add("MODES", Mode::NAMES.to_vec())?;
     m.add("METHODS", Method::NAMES.to_vec())?;

@@ -4,15 +4,22 @@ Full task 1730997119 with its published ground truth, the representatives the da
 names, Savitzky-Golay smoothing (window 301, order 2) for the smoothed rows. The paper's
 numbers come from the gaps assignment (its Algorithm 1); the authors' public code labels by
 argmax (fill), which is reported beside them.
+
+``reproduce(channels=...)`` runs the same method on other channels of the raw recordings
+(``h5/``, e.g. ``("position", "gripper_closed")``), resampled onto the position clock by
+:func:`pfcs.io.load_channels` and combined by the spread rule of
+:func:`pfcs.channels.combine` (the scales come from the five representative templates).
+Position only is the paper's experiment and gives its numbers.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Dict, Optional, Tuple
+from dataclasses import dataclass, field
+from typing import Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from .. import channels as _channels
 from .. import evaluate, io, preprocess
 from ..segment import Segmentation, segment
 
@@ -48,6 +55,17 @@ class TableSettingResult:
     demos: Dict[str, np.ndarray]
     templates: Dict[str, Dict[str, np.ndarray]]
     truth: np.ndarray
+    #: The channels segmented; ("position",) is the paper's experiment.
+    channels: Tuple[str, ...] = ("position",)
+    #: Per smoothing, channel -> the spread it was divided by (empty for position only).
+    scales: Dict[str, Dict[str, float]] = field(default_factory=dict)
+    #: Channel -> its columns in `demos` / `templates` (empty for position only).
+    columns: Dict[str, slice] = field(default_factory=dict)
+
+    @property
+    def paper_channels(self) -> bool:
+        """Whether this is the paper's experiment (position only), to be compared with Table II."""
+        return self.channels == ("position",)
 
     def matches_paper(self) -> bool:
         """Whether the gaps rows equal the paper's Table II to every printed digit."""
@@ -66,9 +84,17 @@ class TableSettingResult:
         widths = [max(len(str(r[i])) for r in [head, *rows]) for i in range(len(head))]
         line = lambda r: "  ".join(str(c).rjust(w) if i > 1 else str(c).ljust(w) for i, (c, w) in enumerate(zip(r, widths)))
         verdict = "matches the paper's Table II to every digit" if self.matches_paper() else "DIFFERS from the paper's Table II"
+        title = f"Table II, table setting (full task {TASK[-10:]}), gaps assignment (Algorithm 1), accuracy %:"
+        if not self.paper_channels:
+            verdict = "the paper's numbers (position only) are shown for comparison"
+            scales = ", ".join(f"{c} /{v:.4g}" for c, v in self.scales.get("raw", {}).items())
+            title = (
+                f"Table setting (full task {TASK[-10:]}), channels {', '.join(self.channels)} combined by the spread "
+                f"rule (raw scales: {scales}), gaps assignment (Algorithm 1), accuracy %:"
+            )
         return "\n".join(
             [
-                f"Table II, table setting (full task {TASK[-10:]}), gaps assignment (Algorithm 1), accuracy %:",
+                title,
                 line(head),
                 *(line(r) for r in rows),
                 f"-> {verdict}.",
@@ -83,16 +109,43 @@ class TableSettingResult:
         }
 
 
-def reproduce(data_dir: Optional[str] = None) -> TableSettingResult:
-    """Run CCS, SSE and COS, raw and smoothed, gaps and fill, on the labelled full task."""
+def _channel_names(channels: Union[None, str, Sequence[str]]) -> Tuple[str, ...]:
+    return ("position",) if channels is None else tuple(io._channel_list(channels))
+
+
+def _smooth(demo: "_channels.Demonstration") -> "_channels.Demonstration":
+    return _channels.Demonstration({c: preprocess.savgol(a, **SAVGOL) for c, a in demo.items()}, demo.time)
+
+
+def reproduce(
+    data_dir: Optional[str] = None, channels: Union[None, str, Sequence[str]] = None
+) -> TableSettingResult:
+    """Run CCS, SSE and COS, raw and smoothed, gaps and fill, on the labelled full task.
+
+    `channels` (default: position only, the paper's experiment and its numbers): the
+    channels of the raw recordings to segment, e.g. ``("position", "gripper_closed")``
+    (see :func:`pfcs.io.load_channels`); each is smoothed like the positions, then the
+    demonstration and the templates are combined by :func:`pfcs.channels.combine`.
+    """
+    names = _channel_names(channels)
     data = io.load_table_setting(data_dir)
     truth_info = data.ground_truth[TASK]
     truth = truth_info.labels(data.classes)
-    raw_templates = {c: data.subtasks[data.representatives[c]] for c in data.classes}
-    demos = {"raw": data.full_tasks[TASK]}
-    templates = {"raw": raw_templates}
-    demos["smoothed"] = preprocess.savgol(demos["raw"], **SAVGOL)
-    templates["smoothed"] = {c: preprocess.savgol(y, **SAVGOL) for c, y in raw_templates.items()}
+    scales: Dict[str, Dict[str, float]] = {}
+    columns: Dict[str, slice] = {}
+    if names == ("position",):
+        raw_templates = {c: data.subtasks[data.representatives[c]] for c in data.classes}
+        demos = {"raw": data.full_tasks[TASK]}
+        templates = {"raw": raw_templates}
+        demos["smoothed"] = preprocess.savgol(demos["raw"], **SAVGOL)
+        templates["smoothed"] = {c: preprocess.savgol(y, **SAVGOL) for c, y in raw_templates.items()}
+    else:
+        inputs = {"raw": (data.channels(TASK, names), {c: data.channels(data.representatives[c], names) for c in data.classes})}
+        inputs["smoothed"] = (_smooth(inputs["raw"][0]), {c: _smooth(y) for c, y in inputs["raw"][1].items()})
+        demos, templates = {}, {}
+        for s, (demo, subs) in inputs.items():
+            demos[s], templates[s], scales[s] = _channels.combine(demo, subs)
+        columns = _channels.column_slices(inputs["raw"][0])
     reports, segmentations = {}, {}
     for s in SMOOTHING:
         for m in METRICS:
@@ -100,7 +153,7 @@ def reproduce(data_dir: Optional[str] = None) -> TableSettingResult:
                 seg = segment(demos[s], templates[s], metric=m, mode=mode)
                 segmentations[s, m, mode] = seg
                 reports[s, m, mode] = evaluate.accuracy(seg.labels, truth, data.classes)
-    return TableSettingResult(tuple(data.classes), reports, segmentations, demos, templates, truth)
+    return TableSettingResult(tuple(data.classes), reports, segmentations, demos, templates, truth, names, scales, columns)
 
 
 def figures(result: TableSettingResult, out_dir) -> list:
@@ -119,14 +172,20 @@ def figures(result: TableSettingResult, out_dir) -> list:
     truth_starts = io.TABLE_SETTING_GROUND_TRUTH[TASK].starts
     made = []
     best = result.segmentations["smoothed", "cos", "gaps"]
+    demos, templates = result.demos, result.templates
+    if "position" in result.columns:  # several channels: draw the positions, in metres
+        cols = result.columns["position"]
+        back = lambda X, s: X[:, cols] * result.scales[s]["position"]  # noqa: E731
+        demos = {s: back(X, s) for s, X in demos.items()}
+        templates = {s: {c: back(y, s) for c, y in ys.items()} for s, ys in templates.items()}
     figs = {
-        "timeline": plot.timeline(result.demos["smoothed"], best, truth_labels=result.truth, names=result.classes,
+        "timeline": plot.timeline(demos["smoothed"], best, truth_labels=result.truth, names=result.classes,
                                   title="Smoothed COS (gaps) against the ground truth"),
         "curves": plot.curves(best, title="Smoothed COS: similarity curves and Q"),
     }
     for s in SMOOTHING:
         figs[f"cos-{s}"] = plot.trajectory(
-            result.demos[s], result.segmentations[s, "cos", "gaps"], subtasks=result.templates[s],
+            demos[s], result.segmentations[s, "cos", "gaps"], subtasks=templates[s],
             truth=list(truth_starts), title=f"COS segmentation, {s} data (gaps)",
         )
     for name, fig in figs.items():
