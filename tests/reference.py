@@ -365,3 +365,63 @@ def ref_runs(Z):
             runs.append((int(Z[start]), start, k))
             start = k
     return runs
+
+
+# ----------------------------------------------------------------------------- warping
+# metric="warp": the demonstration as a chain of whole, time-warped templates. The reference
+# is written at the level of *segments* (the engine works frame by frame in one pass), so
+# the two are independent formulations of the same optimum.
+
+
+def ref_align_cost(x: np.ndarray, y: np.ndarray) -> float:
+    """Least sum of squared distances of a warping path from (0, 0) to (len(x)-1, len(y)-1)
+    that per demonstration sample stays on a template frame, steps one, or skips one."""
+    T, t = len(x), len(y)
+    D = np.full((T, t), math.inf)
+    for k in range(T):
+        for m in range(t):
+            d = float(np.sum((x[k] - y[m]) ** 2))
+            if k == 0:
+                D[k, m] = d if m == 0 else math.inf
+                continue
+            best = D[k - 1, m]
+            if m >= 1:
+                best = min(best, D[k - 1, m - 1])
+            if m >= 2:
+                best = min(best, D[k - 1, m - 2])
+            D[k, m] = best + d
+    return float(D[T - 1, t - 1])
+
+
+def ref_warp_cost(X, templates, classes, occurrence: str = "once") -> float:
+    """The least total cost of a chain of whole templates covering ``X`` (each class exactly
+    once for ``"once"``, any number of times for ``"repeat"``): a dynamic programme over
+    (end sample, classes used) with every segment's cost from :func:`ref_align_cost`."""
+    X = as_2d(X)
+    T = len(X)
+    n_classes = max(classes) + 1
+    align = {}
+    for a in range(T):
+        for b in range(a + 1, T + 1):
+            for j, y in enumerate(templates):
+                align[a, b, j] = ref_align_cost(X[a:b], as_2d(y))
+    full = (1 << n_classes) - 1 if occurrence == "once" else 0
+    best = {(0, 0): 0.0}
+    for b in range(1, T + 1):
+        for a in range(b):
+            for (end, used), c in list(best.items()):
+                if end != a:
+                    continue
+                for j, cls in enumerate(classes):
+                    if occurrence == "once" and used & (1 << cls):
+                        continue
+                    nxt = used | (1 << cls) if occurrence == "once" else 0
+                    key = (b, nxt)
+                    best[key] = min(best.get(key, math.inf), c + align[a, b, j])
+    return best.get((T, full), math.inf)
+
+
+def ref_block_mean(X, s: int) -> np.ndarray:
+    """Means of consecutive blocks of ``s`` rows, the last block possibly shorter."""
+    X = as_2d(X)
+    return np.array([X[i : i + s].mean(axis=0) for i in range(0, len(X), s)])

@@ -159,4 +159,4 @@ def test_labels_only_equals_segment(metric):
     np.testing.assert_array_equal(pfcs.labels(big[:5000], subs, metric=metric, mode="gaps"),
                                   pfcs.segment(big[:5000], subs, metric=metric, mode="gaps").labels)
     with pytest.raises(ValueError, match="'a'"):
-        pfcs.labels(big[:100], subs)
+        pfcs.labels(big[:100], subs, metric=metric)

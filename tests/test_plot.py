@@ -310,12 +310,21 @@ def test_no_pyplot_and_lazy_import():
         "import sys, numpy as np, pfcs, pfcs.plot as pp\n"
         "assert 'matplotlib' not in sys.modules, 'imported matplotlib eagerly'\n"
         "t = np.linspace(0, 1, 30); a = np.c_[t, 0 * t]; b = np.c_[0 * t, t]\n"
-        "x = np.r_[a, b + a[-1]]; s = pfcs.segment(x, [a, b])\n"
-        "pp.trajectory(x, s, [a, b]); pp.timeline(x, s); pp.curves(s)\n"
+        "x = np.r_[a, b + a[-1]]; s = pfcs.segment(x, [a, b], metric='cos')\n"
+        "w = pfcs.segment(x, [a, b + a[-1]])\n"
+        "pp.trajectory(x, s, [a, b]); pp.timeline(x, s); pp.curves(s); pp.timeline(x, w)\n"
         "assert 'matplotlib.pyplot' not in sys.modules, 'used pyplot'\n"
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+def test_curves_of_warp_is_a_clear_error():
+    t = np.linspace(0, 1, 30)
+    a, b = np.c_[t, 0 * t], np.c_[1 + 0 * t, t]
+    w = pfcs.segment(np.r_[a, b], [a, b])
+    with pytest.raises(ValueError, match="no similarity curves"):
+        pp.curves(w)
 
 
 def test_missing_matplotlib_message(monkeypatch):

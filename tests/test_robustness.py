@@ -60,7 +60,12 @@ def same(a: pfcs.Segmentation, b: pfcs.Segmentation) -> bool:
 
 
 def seg(demo=X, subs=SUBS, **kw):
+    kw.setdefault("metric", "cos")  # the table is about the paper's correlation engine
     return pfcs.segment(demo, subs, **kw)
+
+
+def warp(demo=X, subs=SUBS, **kw):
+    return pfcs.segment(demo, subs, metric="warp", **kw)
 
 
 def equals(reference: Callable[[], Any]) -> Callable[[Any], bool]:
@@ -305,7 +310,19 @@ API_CASES = [
     Case("option", "unknown mode", lambda: seg(mode="greedy"), ValueError, ["unknown mode", "'greedy'", "fill", "gaps"]),
     Case("option", "unknown method", lambda: seg(method="gpu"), ValueError, ["unknown method", "'gpu'", "auto", "direct", "fft"]),
     Case("option", "similarity: unknown metric", lambda: pfcs.similarity(X, X[:5], metric="l2"), ValueError, ["metric", "'l2'", "ccs, sse, cos"]),
-    Case("option", "metric None", lambda: seg(metric=None), ValueError, ["unknown metric", "None", "ccs", "sse", "cos"]),
+    Case("option", "metric name that does not exist", lambda: seg(metric="dtw"), ValueError, ["unknown metric", "'dtw'", "ccs", "sse", "cos", "warp"]),
+    Case("option", "metric None is the default (warp)", lambda: pfcs.segment(X, SUBS, metric=None), "ok", check=lambda r: r.metric == "warp" and r.mode == "once"),
+    Case("option", "a paper mode alone means the paper's metric", lambda: pfcs.segment(X, SUBS, mode="gaps"), "ok", check=lambda r: r.metric == "cos"),
+    Case("option", "warp: a paper mode", lambda: warp(mode="fill"), ValueError, ["unknown mode", "'fill'", "once", "repeat"]),
+    Case("option", "warp: stride 0", lambda: warp(stride=0), ValueError, ["stride", "positive integer"]),
+    Case("option", "warp: stride for a paper metric", lambda: seg(stride=2), ValueError, ["stride", "warp"]),
+    Case("shape", "warp: demonstration too short for the sub-tasks", lambda: warp(X[:20]), ValueError, ["too short", "twice as fast", "repeat"]),
+    Case("shape", "warp: 1-sample sub-task is fine", lambda: warp(X[:40], {"a": X[:1], "b": X[20:21]}, mode="repeat"), "ok", check=lambda r: r.labels.shape == (40,)),
+    Case("shape", "warp: sub-task with 0 samples", lambda: warp(X, {"none": X[:0], "a": SUBS["a"]}), ValueError, ["'none'", "0 sample", "warp"]),
+    Case("shape", "warp: dimension mismatch", lambda: warp(X, {"a": SUBS["a"], "b": SUBS["a"][:, :2]}), ValueError, ["'b'", "dimensions"]),
+    Case("shape", "warp: empty list of demonstrations", lambda: warp(X, {"a": []}), ValueError, ["'a'", "empty list"]),
+    Case("value", "warp: NaN in a sub-task", lambda: warp(X, {"a": np.where(np.arange(len(SUBS["a"]))[:, None] == 3, np.nan, SUBS["a"])}), ValueError, ["'a'", "nan", "row 3"]),
+    Case("value", "warp: inf in the demonstration", lambda: warp(np.where(np.arange(len(X))[:, None] == 7, np.inf, X)), ValueError, ["demonstration", "inf", "row 7"]),
     Case("option", "metric an int", lambda: seg(metric=3), ValueError, ["unknown metric", "3", "ccs"]),
     Case("option", "mode bytes", lambda: seg(mode=b"fill"), ValueError, ["unknown mode", "fill", "gaps"]),
     Case("option", "names are case-insensitive", lambda: seg(metric="SSE", mode="Gaps", method="FFT"), "ok",

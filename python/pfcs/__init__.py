@@ -7,12 +7,14 @@
 from ._pfcs import __version__
 from . import evaluate, io, preprocess
 from .batch import BatchResult, segment_many
-from .segment import METHODS, METRICS, MODES, Segment, Segmentation, labels, segment, similarity
+from .segment import ALL_METRICS, METHODS, METRICS, MODES, WARP_MODES, Segment, Segmentation, labels, segment, similarity
 
 __all__ = [
     "BatchResult",
     "METHODS",
     "METRICS",
+    "ALL_METRICS",
+    "WARP_MODES",
     "MODES",
     "Segment",
     "Segmentation",

@@ -676,6 +676,11 @@ def curves(
         Axes ``"similarity"`` (top) and ``"scores"`` (bottom), sharing the sample axis.
     """
     _mpl()
+    if getattr(seg, "metric", None) == "warp":
+        raise ValueError(
+            "metric='warp' aligns whole sub-tasks and has no similarity curves or scores; "
+            "plot it with pfcs.plot.timeline or pfcs.plot.trajectory"
+        )
     labels = _labels_of(seg)
     T = len(labels)
     cs = [np.asarray(c, dtype=np.float64).ravel() for c in seg.curves]

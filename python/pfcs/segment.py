@@ -14,11 +14,22 @@ import numpy as np
 from . import _pfcs
 
 ArrayLike = Any
-Subtasks = Union[Sequence[ArrayLike], Mapping[str, ArrayLike]]
+Subtasks = Union[Sequence[ArrayLike], Mapping[str, Union[ArrayLike, Sequence[ArrayLike]]]]
 
+#: The paper's similarity metrics (sliding-window correlation; :func:`similarity` curves).
 METRICS: tuple[str, ...] = tuple(_pfcs.METRICS)
+PAPER_METRICS = METRICS
+#: Every metric :func:`segment` takes: the paper's, and ``"warp"`` (one-stage time
+#: warping, the default).
+ALL_METRICS: tuple[str, ...] = METRICS + ("warp",)
+#: The paper's assignments of the sliding-window metrics.
 MODES: tuple[str, ...] = tuple(_pfcs.MODES)
+#: The assignments of ``metric="warp"``: every sub-task exactly once, or any number of times.
+WARP_MODES: tuple[str, ...] = tuple(_pfcs.OCCURRENCES)
 METHODS: tuple[str, ...] = tuple(_pfcs.METHODS)
+#: What :func:`segment` uses when ``metric`` / ``mode`` are not given.
+DEFAULT_METRIC = "warp"
+DEFAULT_MODE = {"warp": "once", **{m: "fill" for m in PAPER_METRICS}}
 
 
 class Segment(NamedTuple):
@@ -26,7 +37,8 @@ class Segment(NamedTuple):
 
     ``label`` is the sub-task's index (``-1`` for unlabelled samples), ``name`` its name
     (``None`` when unlabelled), ``score`` the best similarity of a window of that sub-task
-    covering the run (``nan`` when unlabelled).
+    covering the run (``nan`` when unlabelled; for ``metric="warp"`` minus the run's warped
+    sum of squared distances). Per-run confidences are :attr:`Segmentation.confidence`.
     """
 
     label: int
@@ -49,7 +61,15 @@ class Segmentation:
         that sub-task covering the sample. Computed from the curves on first access (it is
         as large as the curves), then cached.
     curves : tuple of ndarray of float64
-        Per sub-task the similarity curve s, of length ``T - t_i + 1``.
+        Per template the similarity curve s, of length ``T - t_i + 1`` (one per sub-task,
+        or per demonstration where a sub-task has several; empty for ``metric="warp"``).
+    template_labels : tuple of int
+        Per template (curve) the index of its sub-task into ``names``.
+    confidence : tuple of float
+        Per segment (``metric="warp"``; ``nan`` for the paper's metrics)
+        ``1 - cost / runner_up`` in [0, 1], where ``runner_up`` is the cost of the best
+        template of any *other* sub-task warped onto the same samples: 0 when another
+        sub-task explains the run as well, near 1 when none comes close.
     names : tuple of str
         The sub-tasks' names (the mapping's keys, or "0", "1", ... for a sequence).
     segments : tuple of Segment
@@ -65,9 +85,16 @@ class Segmentation:
     metric: str
     mode: str
     method: str
+    template_labels: tuple[int, ...] = ()
+    confidence: tuple[float, ...] = ()
 
     @functools.cached_property
     def scores(self) -> np.ndarray:
+        if self.metric == "warp":
+            raise AttributeError(
+                "metric='warp' has no score matrix (it aligns whole sub-tasks, not windows); "
+                "see .segments for each run's cost and confidence"
+            )
         return _pfcs.score_matrix(list(self.curves), len(self.labels))
 
     def __repr__(self) -> str:
@@ -87,8 +114,12 @@ class Segmentation:
             "mode": self.mode,
             "names": list(self.names),
             "segments": [
-                {**s._asdict(), "score": None if math.isnan(s.score) else s.score}
-                for s in self.segments
+                {
+                    **s._asdict(),
+                    "score": None if math.isnan(s.score) else s.score,
+                    "confidence": None if math.isnan(c) else c,
+                }
+                for s, c in zip(self.segments, self.confidence or [math.nan] * len(self.segments))
             ],
         }
 
@@ -124,20 +155,63 @@ def as_matrix(data: ArrayLike, what: str) -> np.ndarray:
     return arr
 
 
-def _subtask_arrays(subtasks: Subtasks) -> tuple[tuple[str, ...], list[np.ndarray], bool]:
+def _subtask_arrays(subtasks: Subtasks) -> tuple[tuple[str, ...], list[np.ndarray], list[int], bool]:
+    """Names, the templates (several per name where a list is given) and each one's name index."""
     if isinstance(subtasks, Mapping):
         names = tuple(str(k) for k in subtasks)
         if len(set(names)) != len(names):
             raise ValueError(f"sub-task names must be unique after str(): {list(names)}")
-        arrays = [as_matrix(v, f"sub-task {n!r}") for n, v in zip(names, subtasks.values())]
-        return names, arrays, True
+        arrays: list[np.ndarray] = []
+        owner: list[int] = []
+        for i, (n, v) in enumerate(zip(names, subtasks.values())):
+            if isinstance(v, (list, tuple)) and v and not np.isscalar(v[0]) and np.ndim(v[0]) >= 1 and _is_array_list(v):
+                for k, y in enumerate(v):
+                    arrays.append(as_matrix(y, f"sub-task {n!r} (demonstration {k})"))
+                    owner.append(i)
+            elif isinstance(v, (list, tuple)) and len(v) == 0:
+                raise ValueError(f"sub-task {n!r} is an empty list; give at least one demonstration")
+            else:
+                arrays.append(as_matrix(v, f"sub-task {n!r}"))
+                owner.append(i)
+        return names, arrays, owner, True
     if isinstance(subtasks, np.ndarray) or not isinstance(subtasks, Sequence) or isinstance(subtasks, (str, bytes)):
         raise TypeError(
-            "subtasks must be a sequence of arrays or a mapping name -> array, "
+            "subtasks must be a sequence of arrays or a mapping name -> array (or list of arrays), "
             f"got {type(subtasks).__name__}; wrap a single sub-task in a list: [subtask]"
         )
     arrays = [as_matrix(v, f"sub-task {i}") for i, v in enumerate(subtasks)]
-    return tuple(str(i) for i in range(len(arrays))), arrays, False
+    return tuple(str(i) for i in range(len(arrays))), arrays, list(range(len(arrays))), False
+
+
+def _is_array_list(v: Sequence) -> bool:
+    """A list of demonstrations (each 2-D, or 1-D of more than one number per row) rather than
+    one demonstration written as nested lists: its items have different lengths or are 2-D."""
+    dims = [np.ndim(y) for y in v]
+    if all(d == 2 for d in dims):
+        return True
+    if all(d == 1 for d in dims):  # nested lists of a 2-D demo, or several 1-D demos?
+        return any(isinstance(y, np.ndarray) for y in v)
+    return False
+
+
+def _template_names(names: tuple[str, ...], owner: list[int], named: bool) -> Optional[list[str]]:
+    """Names for messages: the sub-task's, with the demonstration's number where it has several."""
+    if not named:
+        return None
+    count = {i: owner.count(i) for i in owner}
+    seen: dict[int, int] = {}
+    out = []
+    for i in owner:
+        k = seen.get(i, 0)
+        seen[i] = k + 1
+        out.append(names[i] if count[i] == 1 else f"{names[i]}' (demonstration {k})'")
+    return [n.replace("' (demonstration", " (demonstration").rstrip("'") if "(demonstration" in n else n for n in out]
+
+
+def _channels_input(demo: Any) -> bool:
+    from .channels import Demonstration
+
+    return isinstance(demo, (Mapping, Demonstration))
 
 
 def _physical_memory() -> Optional[int]:
@@ -157,26 +231,45 @@ def _choice(value: str, valid: tuple[str, ...], what: str) -> str:
 def segment(
     demo: ArrayLike,
     subtasks: Subtasks,
-    metric: str = "cos",
-    mode: str = "fill",
+    metric: Optional[str] = None,
+    mode: Optional[str] = None,
     method: str = "auto",
+    *,
+    stride: Optional[int] = None,
 ) -> Segmentation:
-    """Segment a demonstration into sub-tasks by similarity correlation.
+    """Segment a demonstration into sub-tasks.
 
     Parameters
     ----------
-    demo : array_like, shape (T, d) or (T,)
-        The full-task demonstration, one sample per row.
-    subtasks : sequence of array_like, or mapping name -> array_like
-        One representative demonstration per sub-task, each ``(t_i, d)`` with
-        ``1 <= t_i <= T`` (``2 <= t_i`` for COS).
-    metric : {"cos", "sse", "ccs"}
-        Tangent cosine, negative sum of squared errors, or cross-correlation.
-    mode : {"fill", "gaps"}
-        ``"fill"`` labels every sample by the best-scoring sub-task; ``"gaps"`` places each
-        sub-task at most once, best first (the paper's Algorithm 1), leaving -1 elsewhere.
+    demo : array_like, shape (T, d) or (T,), or mapping channel -> array
+        The full-task demonstration, one sample per row. A mapping (or
+        :class:`pfcs.channels.Demonstration`) of several channels is combined by
+        :func:`pfcs.channels.combine` (each channel scaled by its spread in the templates);
+        every sub-task must then have the same channels.
+    subtasks : sequence of array_like, or mapping name -> array_like or list of array_like
+        Demonstrations of the sub-tasks, each ``(t_i, d)``. A name may map to a list of
+        demonstrations: all of them are used (``metric="warp"``: every one is a template of
+        that sub-task; the paper's metrics: every one is its own template and the labels
+        are mapped to the sub-task).
+    metric : {"warp", "cos", "sse", "ccs"}, optional
+        ``"warp"`` (the default, pfcs's own method): the demonstration is explained as a
+        chain of time-warped sub-task demonstrations (one-stage dynamic time warping), so
+        sub-tasks performed at another speed, with longer idle phases, still align. The
+        paper's sliding-window metrics: tangent cosine, negative sum of squared errors, or
+        cross-correlation.
+    mode : str, optional
+        For ``"warp"``: ``"once"`` (default; every sub-task occurs exactly once, the
+        premise of the paper's gaps mode) or ``"repeat"`` (any sub-task any number of
+        times). For the paper's metrics: ``"fill"`` (default) labels every sample by the
+        best-scoring sub-task; ``"gaps"`` places each sub-task at most once, best first
+        (the paper's Algorithm 1), leaving -1 elsewhere.
     method : {"auto", "direct", "fft"}
-        How curves are computed; all give the same numbers to rounding.
+        How the paper's curves are computed; all give the same numbers to rounding.
+        Ignored by ``"warp"``.
+    stride : int, optional
+        ``"warp"`` only: samples averaged into one before warping. The default leaves the
+        shortest template 64 frames (:data:`pfcs._pfcs`'s rule; boundaries are then found
+        to within 1/64 of the shortest sub-task); 1 warps every sample.
 
     Returns
     -------
@@ -186,25 +279,84 @@ def segment(
     --------
     >>> import numpy as np, pfcs
     >>> t = np.linspace(0, 1, 50)
-    >>> right, up = np.c_[t, 0 * t], np.c_[0 * t, t]
-    >>> demo = np.r_[right, up + right[-1]]
+    >>> right, up = np.c_[t, 0 * t], np.c_[1 + 0 * t, t]  # recorded in the demo's frame
+    >>> slow_right = np.c_[np.linspace(0, 1, 80), np.zeros(80)]
+    >>> demo = np.r_[slow_right, up]  # the first sub-task performed more slowly
     >>> seg = pfcs.segment(demo, {"right": right, "up": up})
     >>> [(s.name, s.start, s.stop) for s in seg.segments]
-    [('right', 0, 50), ('up', 50, 100)]
+    [('right', 0, 80), ('up', 80, 130)]
+    >>> seg = pfcs.segment(demo, {"right": right, "up": up}, metric="cos", mode="gaps")
+    >>> [(s.name, s.start, s.stop) for s in seg.segments]  # the paper's rigid window
+    [('right', 0, 50), (None, 50, 80), ('up', 80, 130)]
     """
-    metric = _choice(metric, METRICS, "metric")
-    mode = _choice(mode, MODES, "mode")
+    metric, mode = _metric_and_mode(metric, mode)
     method = _choice(method, METHODS, "method")
+    if _channels_input(demo):
+        from .channels import combine
+
+        demo, subtasks, _ = combine(demo, subtasks)
     x = as_matrix(demo, "the demonstration")
-    names, ys, named = _subtask_arrays(subtasks)
-    labels, curves, runs = _pfcs.segment(
-        x, ys, list(names) if named else None, metric, mode, method, _physical_memory()
-    )
+    names, ys, owner, named = _subtask_arrays(subtasks)
+    messages = _template_names(names, owner, named)
+    if metric == "warp":
+        return _warp(x, ys, owner, names, messages, mode, method, stride)
+    if stride is not None:
+        raise ValueError("stride applies to metric='warp' only")
+    labels, curves, runs = _pfcs.segment(x, ys, messages, metric, mode, method, _physical_memory())
+    if owner != list(range(len(ys))):  # several demonstrations of a sub-task: map to it
+        of = np.asarray(owner, dtype=np.int64)
+        labels = np.where(labels >= 0, of[np.maximum(labels, 0)], -1)
+        runs = _merge_runs([(int(of[l]) if l >= 0 else -1, a, b, sc) for l, a, b, sc in runs])
     segments = tuple(
         Segment(label, names[label] if label >= 0 else None, start, stop, score)
         for label, start, stop, score in runs
     )
-    return Segmentation(labels, tuple(curves), names, segments, metric, mode, method)
+    return Segmentation(
+        labels, tuple(curves), names, segments, metric, mode, method, tuple(owner), (math.nan,) * len(segments)
+    )
+
+
+def _metric_and_mode(metric: Optional[str], mode: Optional[str]) -> tuple[str, str]:
+    """The defaults: ``warp``/``once``; a paper mode alone (``fill``, ``gaps``) means the
+    paper's default metric, ``cos``."""
+    if metric is None:
+        paper_mode = isinstance(mode, str) and mode.lower() in MODES
+        metric = "cos" if paper_mode else DEFAULT_METRIC
+    metric = _choice(metric, ALL_METRICS, "metric")
+    if mode is None:
+        return metric, DEFAULT_MODE[metric]
+    valid = WARP_MODES if metric == "warp" else MODES
+    if not isinstance(mode, str) or mode.lower() not in valid:
+        hint = " (fill and gaps are the paper metrics' modes)" if metric == "warp" else " (once and repeat are metric 'warp''s modes)"
+        raise ValueError(f"unknown mode {mode!r} for metric {metric!r}; valid values are: {', '.join(valid)}{hint}")
+    return metric, mode.lower()
+
+
+def _merge_runs(runs: list) -> list:
+    """Adjacent runs of one label as one run (its score the larger)."""
+    out: list = []
+    for label, a, b, score in runs:
+        if out and out[-1][0] == label:
+            prev = out[-1]
+            out[-1] = (label, prev[1], b, score if math.isnan(prev[3]) else max(prev[3], score))
+        else:
+            out.append((label, a, b, score))
+    return out
+
+
+def _warp(x, ys, owner, names, messages, mode, method, stride) -> Segmentation:
+    if stride is None:
+        stride = 0
+    elif isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
+        raise ValueError(f"stride must be a positive integer (or None for the automatic rule), got {stride!r}")
+    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride))
+    labels = np.empty(len(x), dtype=np.int64)
+    segments, confidence = [], []
+    for cls, _tpl, start, stop, cost, runner_up in rows:
+        labels[start:stop] = cls
+        segments.append(Segment(cls, names[cls], start, stop, -cost))
+        confidence.append(1.0 if math.isinf(runner_up) else (0.0 if runner_up <= 0 else max(0.0, 1.0 - cost / runner_up)))
+    return Segmentation(labels, (), names, tuple(segments), "warp", mode, method, tuple(owner), tuple(confidence))
 
 
 def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method: str = "auto") -> np.ndarray:
@@ -219,7 +371,7 @@ def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method
     >>> pfcs.similarity([1.0, 2.0, 3.0], [1.0, 1.0], metric="ccs")
     array([3., 5.])
     """
-    metric = _choice(metric, METRICS, "metric")
+    metric = _choice(metric, PAPER_METRICS, "metric (similarity curves exist for the sliding-window metrics)")
     method = _choice(method, METHODS, "method")
     x, y = as_matrix(demo, "the demonstration"), as_matrix(template, "the sub-task")
     return _pfcs.similarity(x, y, metric, method, _physical_memory())
@@ -228,29 +380,35 @@ def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method
 def labels(
     demo: ArrayLike,
     subtasks: Subtasks,
-    metric: str = "cos",
-    mode: str = "fill",
+    metric: Optional[str] = None,
+    mode: Optional[str] = None,
     method: str = "auto",
 ) -> np.ndarray:
     """Only the labels of :func:`segment`, for recordings too long to keep curves and scores.
 
-    With ``mode="fill"`` the curves are computed piece by piece and dropped, so memory beyond
-    the input is about ``8 T`` bytes plus a fixed amount per sub-task; the labels are exactly
-    those of :func:`segment`. ``mode="gaps"`` needs every curve at once (a sub-task may be
-    placed anywhere) and costs what :func:`segment` costs.
+    With a paper metric and ``mode="fill"`` the curves are computed piece by piece and
+    dropped, so memory beyond the input is about ``8 T`` bytes plus a fixed amount per
+    sub-task; the labels are exactly those of :func:`segment`. ``mode="gaps"`` needs every
+    curve at once (a sub-task may be placed anywhere) and costs what :func:`segment` costs;
+    ``metric="warp"`` keeps no curves anyway and is :func:`segment`'s labels.
 
     Examples
     --------
     >>> import numpy as np, pfcs
     >>> t = np.linspace(0, 1, 50)
     >>> right, up = np.c_[t, 0 * t], np.c_[0 * t, t]
-    >>> z = pfcs.labels(np.r_[right, up + right[-1]], [right, up])
+    >>> z = pfcs.labels(np.r_[right, up + right[-1]], [right, up], metric="cos")
     >>> bool((z[:50] == 0).all() and (z[50:] == 1).all())
     True
     """
-    metric = _choice(metric, METRICS, "metric")
-    mode = _choice(mode, MODES, "mode")
+    metric, mode = _metric_and_mode(metric, mode)
+    if metric == "warp" or _channels_input(demo):
+        return segment(demo, subtasks, metric, mode, method).labels
     method = _choice(method, METHODS, "method")
     x = as_matrix(demo, "the demonstration")
-    names, ys, named = _subtask_arrays(subtasks)
-    return _pfcs.labels(x, ys, list(names) if named else None, metric, mode, method)
+    names, ys, owner, named = _subtask_arrays(subtasks)
+    z = _pfcs.labels(x, ys, _template_names(names, owner, named), metric, mode, method)
+    if owner != list(range(len(ys))):
+        of = np.asarray(owner, dtype=np.int64)
+        z = np.where(z >= 0, of[np.maximum(z, 0)], -1)
+    return z

@@ -230,7 +230,7 @@ fn check(
                 subtask: i,
                 len: 0,
                 min: 1,
-                metric: "dtw",
+                metric: "warp",
             });
         }
     }
@@ -308,7 +308,10 @@ fn relax(a: &[f64], sa: &[f64], b: &mut [f64], sb: &mut [f64], dist: &[f64], ent
         b[1] = if step { a[0] } else { a[1] } + dist[1];
         sb[1] = if step { sa[0] } else { sa[1] };
     }
-    let n = len.saturating_sub(2);
+    if len < 3 {
+        return;
+    }
+    let n = len - 2;
     let (skip, step, stay) = (&a[..n], &a[1..n + 1], &a[2..]);
     let (s_skip, s_step, s_stay) = (&sa[..n], &sa[1..n + 1], &sa[2..]);
     let (bb, ss, dd) = (&mut b[2..], &mut sb[2..], &dist[2..]);
