@@ -425,7 +425,7 @@ def test_load_channels_on_another_clock(tmp_path):
     g = pio.load_channels(p, ["gripper_closed", "position"], clock="gripper_closed")
     assert g.n_samples == len(gt)
     np.testing.assert_array_equal(g["gripper_closed"], (aperture_f(gt) <= 0.0499).astype(float))
-    assert pio.derived_channels() == ("gripper_closed",) and "gripper_closed" in pio.DERIVED_CHANNELS
+    assert pio.derived_channels() == ("gripper_log", "gripper_closed") and "gripper_closed" in pio.DERIVED_CHANNELS
     assert set(pio.CHANNEL_RESAMPLING) == set(pio.FETCH_CHANNELS) | set(pio.DERIVED_CHANNELS)
 
 
@@ -523,3 +523,14 @@ def test_table_setting_recordings_as_demonstrations(table_dir):
     # every demonstration of a class may enter the scales: lists of Demonstrations
     X, S, scales = combine(d.select(["position"]), {c: [y.select(["position"]) for y in v] for c, v in subs.items()})
     assert X.shape == (7338, 3) and [len(v) for v in S.values()] == [4] * 5 and list(scales) == ["position"]
+
+
+def test_gripper_log_is_the_log_of_the_floored_interpolated_aperture(tmp_path):
+    p = tmp_path / "rec.h5"
+    data, tt, jt, gt = write_synthetic(p)
+    d = pio.load_channels(p, ["gripper", "gripper_log"])
+    assert d.names == ("gripper", "gripper_log")
+    np.testing.assert_array_equal(d["gripper_log"], np.log(np.maximum(d["gripper"], pio.GRIPPER_LOG_FLOOR)))
+    # below the floor (closed on nothing: sensor noise around 0) it is flat
+    assert np.log(pio.GRIPPER_LOG_FLOOR) == pytest.approx(-9.2103, abs=1e-4)
+    assert "gripper_log" in pio.derived_channels()

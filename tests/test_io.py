@@ -543,7 +543,7 @@ def test_load_channels_api_and_recording_paths(tmp_path):
     # the multi-channel loader (tested in test_channels.py) is part of pfcs.io
     for name in ("load_channels", "derived_channels", "DERIVED_CHANNELS", "CHANNEL_RESAMPLING", "GRIPPER_CLOSED_THRESHOLD"):
         assert name in pio.__all__ and hasattr(pio, name)
-    assert pio.GRIPPER_CLOSED_THRESHOLD == 0.0499 and pio.derived_channels() == ("gripper_closed",)
+    assert pio.GRIPPER_CLOSED_THRESHOLD == 0.0499 and pio.derived_channels() == ("gripper_log", "gripper_closed")
     ts = pio.TableSetting(
         full_tasks={"fetch_recorded_demo_1730997119": np.zeros((3, 3))},
         subtasks={"fetch_recorded_demo_1730996323": np.zeros((2, 3))},

@@ -46,6 +46,7 @@ __all__ = [
     "DERIVED_CHANNELS",
     "CHANNEL_RESAMPLING",
     "GRIPPER_CLOSED_THRESHOLD",
+    "GRIPPER_LOG_FLOOR",
     "load_table_setting",
     "find_table_setting_dir",
     "TableSetting",
@@ -338,8 +339,21 @@ _CHANNEL_ALIASES = {
 #: at about <= 0.0499").
 GRIPPER_CLOSED_THRESHOLD = 0.0499
 
+#: The aperture (metres) below which ``gripper_log`` reads the gripper as fully closed:
+#: 0.1 mm. Closed on nothing or on a napkin the recorder reads about -0.001 .. 0.0001,
+#: i.e. sensor noise around zero; every object of the shared data is held at 0.00013 ..
+#: 0.0014. Chosen on the tuning part of the representative choices (research/NOTES.md,
+#: section 6: 1e-4 and 1e-5 give the same result there, 1e-6 and 1e-3 do not).
+GRIPPER_LOG_FLOOR = 1e-4
+
 #: Channels :func:`load_channels` derives from recorded ones: name -> (source channel, rule).
 DERIVED_CHANNELS: Dict[str, Tuple[str, str]] = {
+    "gripper_log": (
+        "gripper",
+        "log(max(aperture, 1e-4)): the aperture on a log scale, so the few tenths of a "
+        "millimetre that tell the grasped objects apart (napkin 0.0003, spoon 0.0007, cup "
+        "0.001) count as much as opening and closing; interpolated linearly in time first",
+    ),
     "gripper_closed": (
         "gripper",
         "1.0 where the gripper aperture is <= 0.0499 (closed), else 0.0; computed on the "
@@ -358,6 +372,7 @@ CHANNEL_RESAMPLING: Dict[str, str] = {
     "joint_effort": "linear",
     "gripper": "linear",
     "gripper_closed": "hold",
+    "gripper_log": "linear",
 }
 
 
@@ -600,6 +615,10 @@ def load_channels(
       one), then interpolated by SciPy's ``Slerp`` if SciPy is installed, else by
       normalised linear interpolation (:func:`pfcs.channels.resample_quaternion`). On its
       own clock it is only made sign-continuous;
+    * **derived, continuous** ``gripper_log``: ``log(max(aperture, 1e-4))``
+      (:data:`GRIPPER_LOG_FLOOR`), after linear interpolation of the aperture; on a log
+      scale the grasp widths that tell objects apart weigh as much as opening and
+      closing (see ``docs/beyond.md``);
     * **derived, discrete** ``gripper_closed``: ``1.0`` where the gripper aperture is
       ``<= 0.0499`` (:data:`GRIPPER_CLOSED_THRESHOLD`, the data README's "closed"),
       else ``0.0``, computed on the gripper clock and then taken by zero-order hold
@@ -703,6 +722,8 @@ def load_channels(
                 A = continuous_quaternions(A) if own else resample_quaternion(t_src, A, t_dst)
             elif not own:
                 A = (resample_hold if kind == "hold" else resample_linear)(t_src, A, t_dst)
+            if name == "gripper_log":
+                A = np.log(np.maximum(A, GRIPPER_LOG_FLOOR))
             out[name] = A
     try:
         return Demonstration(out, time=t_dst)

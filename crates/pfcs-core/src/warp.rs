@@ -279,6 +279,7 @@ impl Frames {
     }
 
     /// Squared distances of sample `xk` to every frame.
+    #[inline(always)]
     fn distances(&self, xk: &[f64], out: &mut [f64]) {
         for (c, (&xc, col)) in xk.iter().zip(&self.columns).enumerate() {
             if c == 0 {
@@ -297,7 +298,7 @@ impl Frames {
 /// One time step `k` of one template's column: `b[m] = dist[m] + min(a[m], a[m-1], a[m-2])`,
 /// frame 0 also from `entry`; the start sample (`sa`, kept as f64 so every lane has one
 /// width and the loop vectorises; exact below 2^53) follows the minimum.
-#[inline]
+#[inline(always)]
 fn relax(a: &[f64], sa: &[f64], b: &mut [f64], sb: &mut [f64], dist: &[f64], entry: f64, k: f64) {
     let len = a.len();
     let enter = entry < a[0];
@@ -316,14 +317,19 @@ fn relax(a: &[f64], sa: &[f64], b: &mut [f64], sb: &mut [f64], dist: &[f64], ent
     let (s_skip, s_step, s_stay) = (&sa[..n], &sa[1..n + 1], &sa[2..]);
     let (bb, ss, dd) = (&mut b[2..], &mut sb[2..], &dist[2..]);
     for i in 0..n {
-        let by_step = step[i] < stay[i];
-        let c = if by_step { step[i] } else { stay[i] };
-        let f = if by_step { s_step[i] } else { s_stay[i] };
-        let by_skip = skip[i] < c;
-        bb[i] = if by_skip { skip[i] } else { c } + dd[i];
-        ss[i] = if by_skip { s_skip[i] } else { f };
+        // Starts are chosen by arithmetic (exact: small integers times 0 or 1), which
+        // compiles to vector blends where a select would become per-lane loads.
+        let by_step = (step[i] < stay[i]) as u8 as f64;
+        let c = if step[i] < stay[i] { step[i] } else { stay[i] };
+        let f = s_stay[i] + by_step * (s_step[i] - s_stay[i]);
+        let by_skip = (skip[i] < c) as u8 as f64;
+        bb[i] = if skip[i] < c { skip[i] } else { c } + dd[i];
+        ss[i] = f + by_skip * (s_skip[i] - f);
     }
 }
+
+/// A chain's segments: (template, start, stop, cost).
+type Segments = Vec<(usize, usize, usize, f64)>;
 
 /// One template's dynamic-programming column in one chain state.
 struct Row {
@@ -411,7 +417,27 @@ impl Chain {
 
     /// The best chain over `x`: (template, start, stop, cost) per segment, or `None` if no
     /// chain reaches the end.
-    fn run(&self, x: ArrayView2<f64>) -> Option<Vec<(usize, usize, usize, f64)>> {
+    ///
+    /// On x86-64 CPUs with AVX2 the same code is compiled a second time for 4-lane vectors
+    /// (about twice as fast); the operations and their order are the same (no FMA
+    /// contraction in Rust), so the result is bit-identical on every CPU.
+    fn run(&self, x: ArrayView2<f64>) -> Option<Segments> {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.run_avx2(x) };
+        }
+        self.run_portable(x)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&self, x: ArrayView2<f64>) -> Option<Segments> {
+        self.run_portable(x)
+    }
+
+    #[inline(always)]
+    fn run_portable(&self, x: ArrayView2<f64>) -> Option<Segments> {
         let x = x.as_standard_layout();
         let xs = x.as_slice().expect("standard layout");
         let (t, d, states) = (x.nrows(), x.ncols(), self.states);
@@ -604,6 +630,39 @@ mod tests {
         assert_eq!(segs[0].start, 0);
         assert_eq!(segs[1].stop, 453);
         assert!((segs[0].stop as i64 - 303).abs() <= 3, "{:?}", segs);
+    }
+
+    #[test]
+    fn vector_and_portable_code_agree_bit_for_bit() {
+        // A random walk and cuts of it: the dispatch to AVX2 must not change any bit.
+        let mut state = 7u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut demo = Array2::zeros((300, 3));
+        for k in 1..300 {
+            for c in 0..3 {
+                demo[[k, c]] = demo[[k - 1, c]] + next();
+            }
+        }
+        let ys: Vec<Array2<f64>> = [(0, 70), (70, 171), (171, 300), (20, 57)]
+            .iter()
+            .map(|&(a, b)| demo.slice(ndarray::s![a..b, ..]).to_owned())
+            .collect();
+        let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+        for occ in [Occurrence::Once, Occurrence::Repeat] {
+            let chain = Chain::of(occ, &views, &[0, 1, 2, 0], 3);
+            let fast = chain.run(demo.view()).unwrap();
+            let portable = chain.run_portable(demo.view()).unwrap();
+            assert_eq!(fast.len(), portable.len());
+            for (f, p) in fast.iter().zip(&portable) {
+                assert_eq!((f.0, f.1, f.2), (p.0, p.1, p.2));
+                assert_eq!(f.3.to_bits(), p.3.to_bits());
+            }
+        }
     }
 
     #[test]
