@@ -318,7 +318,7 @@ def test_cli_segments_a_bag(tmp_path, capsys, kind):
     np.savetxt(tmp_path / "up.txt", up[:60])  # a text sub-task beside a recorded one
     out = tmp_path / "r.json"
     argv = ["segment", str(demo), "--topic", "/tf", "--frame", "gripper_link", "--columns", "0,1",
-            "-s", f"right={a}", "-s", f"up={tmp_path / 'up.txt'}", "--out", str(out)]
+            "-s", f"right={a}", "-s", f"up={tmp_path / 'up.txt'}", "--out", str(out), "--metric", "cos"]
     assert cli.main(argv) == 0
     text = capsys.readouterr().out
     assert "240 samples x 2 dims" in text and "right" in text and "up" in text

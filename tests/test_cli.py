@@ -26,7 +26,9 @@ def files(tmp_path):
 
 def test_segment_prints_the_segments_and_writes_results(files, capsys):
     out_json, out_csv = files / "r.json", files / "r.csv"
-    argv = ["segment", str(files / "demo.txt"), "-s", f"right={files / 'right.txt'}", "-s", f"up={files / 'up.txt'}"]
+    # The templates are drawn elsewhere (translated): the paper's COS is the metric for that.
+    argv = ["segment", str(files / "demo.txt"), "-s", f"right={files / 'right.txt'}", "-s", f"up={files / 'up.txt'}",
+            "--metric", "cos"]
     assert cli.main(argv + ["--out", str(out_json)]) == 0
     text = capsys.readouterr().out
     assert "right" in text and "up" in text and "start" in text
@@ -44,9 +46,14 @@ def test_segment_errors_are_messages_not_tracebacks(files, capsys):
     assert cli.main(["segment", str(files / "missing.txt"), "-s", f"a={files / 'up.txt'}"]) == 2
     assert "missing.txt" in capsys.readouterr().err
     np.savetxt(files / "flat.txt", np.zeros((300, 2)))
-    assert cli.main(["segment", str(files / "demo.txt"), "-s", f"a={files / 'flat.txt'}"]) == 2
+    assert cli.main(["segment", str(files / "demo.txt"), "-s", f"a={files / 'flat.txt'}", "--metric", "cos"]) == 2
     err = capsys.readouterr().err
     assert "'a'" in err and "300 samples" in err
+    np.savetxt(files / "flat.txt", np.zeros((300, 2)))  # warp: a demo at most twice as fast as a sub-task
+    np.savetxt(files / "long.txt", np.zeros((500, 2)))
+    assert cli.main(["segment", str(files / "demo.txt"), "-s", f"a={files / 'flat.txt'}"]) == 0
+    assert cli.main(["segment", str(files / "demo.txt"), "-s", f"a={files / 'long.txt'}"]) == 2
+    assert "too short" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         cli.main(["segment", str(files / "demo.txt"), "-s", "no-equals-sign"])
 
@@ -152,3 +159,24 @@ def test_reproduce_with_channels(capsys):
     assert cli.main(["reproduce", "table-setting", "--channels", "position,gripper_closed"]) == 0
     out = capsys.readouterr().out
     assert "channels position, gripper_closed combined by the spread rule" in out and "shown for comparison" in out
+
+
+def test_segment_defaults_to_warp_and_takes_several_demonstrations_per_name(tmp_path, capsys):
+    t = np.linspace(0, 1, 60)
+    right, up = np.c_[t, 0 * t], np.c_[1 + 0 * t, t]
+    slow_right = np.c_[np.linspace(0, 1, 100), np.zeros(100)]
+    np.savetxt(tmp_path / "demo.txt", np.r_[slow_right, up])
+    np.savetxt(tmp_path / "right.txt", right)
+    np.savetxt(tmp_path / "right2.txt", right[::2])
+    np.savetxt(tmp_path / "up.txt", up)
+    out = tmp_path / "r.json"
+    argv = ["segment", str(tmp_path / "demo.txt"), "-s", f"right={tmp_path / 'right.txt'}",
+            "-s", f"right={tmp_path / 'right2.txt'}", "-s", f"up={tmp_path / 'up.txt'}", "--out", str(out)]
+    assert cli.main(argv) == 0
+    text = capsys.readouterr().out
+    assert "metric warp, mode once" in text and "confidence" in text
+    result = json.loads(out.read_text())
+    assert [(s["name"], s["start"], s["stop"]) for s in result["segments"]] == [("right", 0, 100), ("up", 100, 160)]
+    assert all(0 <= s["confidence"] <= 1 for s in result["segments"])
+    assert cli.main(argv[:-2] + ["--metric", "warp", "--mode", "gaps"]) == 2  # a paper mode for warp
+    assert "once, repeat" in capsys.readouterr().err

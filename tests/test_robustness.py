@@ -494,14 +494,14 @@ CLI_CASES = [
         for role in ("demo", "sub-task")
     ],
     FileCase("file", "CLI: a directory", ".", 2, ["is a directory"], kwargs={"role": "demo"}),
-    FileCase("shape", "CLI: sub-task longer than the demo", "long.txt", 2, ["sub-task 'a'", "61 samples", "only 60", "not be longer"], kwargs={"role": "sub-task"}),
+    FileCase("shape", "CLI: sub-task longer than the demo", "long.txt", 2, ["sub-task 'a'", "61 samples", "only 60", "not be longer"], kwargs={"role": "sub-task", "extra": ["--metric", "cos"]}),
     FileCase("shape", "CLI: dimension mismatch", "sub2d.txt", 2, ["sub-task 'a'", "2 dimensions", "has 3"], kwargs={"role": "sub-task"}),
     FileCase("value", "CLI: NaN in a file names the file", "nan.txt", 2, ["nan.txt", "NaN", "interpolate"], kwargs={"role": "demo"}),
     FileCase("value", "CLI: huge values overflow CCS", "huge.txt", 2, ["overflow", "rescale"], kwargs={"role": "demo", "extra": ["--metric", "ccs"], "sub": "huge.txt"}),
     FileCase("option", "CLI: unknown metric lists the valid ones", "demo.txt", "argparse", ["invalid choice", "'dtw'", "ccs", "sse", "cos"], kwargs={"role": "demo", "extra": ["--metric", "dtw"]}),
     FileCase("option", "CLI: unknown mode lists the valid ones", "demo.txt", "argparse", ["invalid choice", "fill", "gaps"], kwargs={"role": "demo", "extra": ["--mode", "greedy"]}),
     FileCase("option", "CLI: sub-task without NAME=", "demo.txt", "argparse", ["NAME=FILE"], kwargs={"role": "demo", "extra": ["-s", "sub.txt"]}),
-    FileCase("option", "CLI: duplicate sub-task names", "demo.txt", 2, ["duplicate", "'a'"], kwargs={"role": "demo", "extra": ["-s", "a=FILES/sub2d.txt"]}),
+    FileCase("option", "CLI: a repeated NAME is another demonstration, checked like the first", "demo.txt", 2, ["'a (demonstration 1)'", "dimensions"], kwargs={"role": "demo", "extra": ["-s", "a=FILES/sub2d.txt"]}),
     FileCase("option", "CLI: a clean run", "demo.txt", "ok", kwargs={"role": "demo"}, check=lambda out: "label" in out and "start" in out),
 ]
 

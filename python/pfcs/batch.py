@@ -449,8 +449,8 @@ def segment_many(
     demos: Any,
     subtasks: Any,
     *,
-    metric: str = "cos",
-    mode: str = "fill",
+    metric: Optional[str] = None,
+    mode: Optional[str] = None,
     method: str = "auto",
     progress: bool = True,
     client: Any = None,
@@ -469,7 +469,7 @@ def segment_many(
     subtasks : mapping name -> array_like or path, or a sequence of arrays
         As for :func:`pfcs.segment`; paths are loaded here, once.
     metric, mode, method : str
-        As for :func:`pfcs.segment`.
+        As for :func:`pfcs.segment` (defaults: ``"warp"``, ``"once"``).
     progress : bool, default True
         A progress bar on stderr (tqdm if installed, else a counter); only on a terminal.
     client : dask.distributed.Client or str, optional
@@ -496,10 +496,9 @@ def segment_many(
     BatchResult
         Rows in the order of `demos`, whatever order the work finished in.
     """
-    from .segment import METHODS, METRICS, MODES, _choice
+    from .segment import METHODS, _choice, _metric_and_mode
 
-    metric = _choice(metric, METRICS, "metric")
-    mode = _choice(mode, MODES, "mode")
+    metric, mode = _metric_and_mode(metric, mode)
     method = _choice(method, METHODS, "method")
     if on_error not in ("raise", "record"):
         raise ValueError(f"on_error must be 'raise' or 'record', got {on_error!r}")

@@ -11,7 +11,7 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from .segment import METHODS, METRICS, MODES, Segmentation, segment
+from .segment import ALL_METRICS, METHODS, MODES, WARP_MODES, Segmentation, segment
 
 
 def _subtask_arg(text: str) -> tuple[str, str]:
@@ -26,10 +26,12 @@ def _columns_arg(text: str) -> list:
 
 
 def _segments_table(seg: Segmentation) -> str:
-    rows = [("label", "name", "start", "stop", "samples", "score")]
-    for s in seg.segments:
+    warp = seg.metric == "warp"
+    rows = [("label", "name", "start", "stop", "samples", "score") + (("confidence",) if warp else ())]
+    for s, c in zip(seg.segments, seg.confidence or [float("nan")] * len(seg.segments)):
         score = "" if s.label < 0 else f"{s.score:.6g}"
-        rows.append((str(s.label), s.name or "-", str(s.start), str(s.stop), str(s.stop - s.start), score))
+        row = (str(s.label), s.name or "-", str(s.start), str(s.stop), str(s.stop - s.start), score)
+        rows.append(row + ((f"{c:.2f}",) if warp else ()))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     return "\n".join("  ".join(c.rjust(w) if i != 1 else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths))) for r in rows)
 
@@ -140,13 +142,11 @@ def cmd_segment(args: argparse.Namespace) -> int:
         return data if smooth.kind == "none" else smooth(data)
 
     demo = load(args.demo)
-    names = [name for name, _ in args.subtask]
-    twice = sorted({n for n in names if names.count(n) > 1})
-    if twice:
-        raise ValueError(
-            f"duplicate sub-task name(s) {', '.join(map(repr, twice))}; give each --subtask a distinct NAME"
-        )
-    subtasks = {name: load(path) for name, path in args.subtask}
+    # A NAME given more than once: several demonstrations of that sub-task, all used.
+    subtasks: dict = {}
+    for name, path in args.subtask:
+        subtasks.setdefault(name, []).append(load(path))
+    subtasks = {n: v[0] if len(v) == 1 else v for n, v in subtasks.items()}
     if multi is not None:
         demo, subtasks, view = multi[1](demo, subtasks)
     seg = segment(demo, subtasks, metric=args.metric, mode=args.mode, method=args.method)
@@ -158,7 +158,8 @@ def cmd_segment(args: argparse.Namespace) -> int:
     if args.plot:
         from . import plot
 
-        plot.save(plot.trajectory(view(demo), seg, subtasks={n: view(y) for n, y in subtasks.items()}, title=Path(args.demo).name), args.plot)
+        first = {n: y[0] if isinstance(y, list) else y for n, y in subtasks.items()}
+        plot.save(plot.trajectory(view(demo), seg, subtasks={n: view(y) for n, y in first.items()}, title=Path(args.demo).name), args.plot)
         print(f"wrote {args.plot}")
     return 0
 
@@ -211,6 +212,19 @@ def cmd_batch(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .experiments import table_setting
 
+    if args.experiment == "choices":
+        from .experiments import choices
+
+        results = choices.run(choices.DEFAULT_METHODS, args.data, progress=lambda line: print(line, flush=True))
+        print()
+        print(choices.format_table(results))
+        if args.json:
+            Path(args.json).write_text(json.dumps({r.method: {"all": r.summary("all"), "tune": r.summary("tune"),
+                                                               "held": r.summary("held"), "all_demos": r.all_demos,
+                                                               "per_class": r.class_means(),
+                                                               "seconds_per_call": r.seconds_per_call} for r in results}, indent=1))
+            print(f"wrote {args.json}")
+        return 0
     channels = getattr(args, "channels", None)
     result = table_setting.reproduce(args.data, channels=channels)
     print(result)
@@ -226,6 +240,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     from .experiments import handwriting
 
+    if getattr(args, "speed", False):  # each shape at its own speed: COS vs warp (no figure)
+        print(handwriting.speed_run(n_words=args.words, seed=args.seed))
+        return 0
     result = handwriting.run(n_words=args.words, seed=args.seed)
     print(result)
     if args.figure:
@@ -247,9 +264,14 @@ def parser() -> argparse.ArgumentParser:
         ".bag (ROS 1), .mcap, a ROS 2 bag directory (with --topic/--frame)."))
     s.add_argument("demo", help="the full-task demonstration file")
     s.add_argument("--subtask", "-s", action="append", type=_subtask_arg, required=True, metavar="NAME=FILE",
-                   help="a sub-task demonstration (repeat for each sub-task)")
-    s.add_argument("--metric", choices=METRICS, default="cos", help="similarity metric (default: cos)")
-    s.add_argument("--mode", choices=MODES, default="fill", help="fill: label every sample; gaps: each sub-task at most once (default: fill)")
+                   help="a sub-task demonstration (repeat for each sub-task; a NAME given again adds another "
+                        "demonstration of that sub-task)")
+    s.add_argument("--metric", choices=ALL_METRICS, default=None,
+                   help="warp: one-stage time warping of whole sub-tasks (default, pfcs's method); "
+                        "cos, sse, ccs: the paper's sliding-window metrics")
+    s.add_argument("--mode", choices=MODES + WARP_MODES, default=None,
+                   help="warp: once (default; each sub-task exactly once) or repeat; the paper's metrics: "
+                        "fill (default; label every sample) or gaps (each sub-task at most once)")
     s.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed; same numbers to rounding (default: auto)")
     s.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
     s.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
@@ -268,8 +290,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("demos", nargs="+", metavar="DIR_OR_GLOB", help="directories, glob patterns (quote them) or files")
     b.add_argument("--subtask", "-s", action="append", type=_subtask_arg, required=True, metavar="NAME=FILE",
                    help="a sub-task demonstration (repeat for each sub-task)")
-    b.add_argument("--metric", choices=METRICS, default="cos", help="similarity metric (default: cos)")
-    b.add_argument("--mode", choices=MODES, default="fill", help="fill or gaps (default: fill)")
+    b.add_argument("--metric", choices=ALL_METRICS, default=None, help="warp (default) or the paper's cos, sse, ccs")
+    b.add_argument("--mode", choices=MODES + WARP_MODES, default=None,
+                   help="warp: once (default) or repeat; the paper's metrics: fill (default) or gaps")
     b.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed (default: auto)")
     b.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
     b.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
@@ -284,7 +307,9 @@ def parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="reproduce an experiment of the paper", description=(
         "Reproduce the paper's Table II on the Fetch table-setting data: CCS, SSE and COS, raw and "
         "Savitzky-Golay smoothed, gaps assignment, beside the paper's numbers and the fill assignment."))
-    r.add_argument("experiment", choices=["table-setting"])
+    r.add_argument("experiment", choices=["table-setting", "choices"],
+                   help="table-setting: the paper's Table II; choices: every method on all 4^5 = 1024 choices of "
+                        "representative (issue 6's protocol)")
     r.add_argument("--data", metavar="DIR", help="the data/table-setting directory (default: $PFCS_DATA_DIR or ../shared/data/table-setting)")
     r.add_argument("--figures", metavar="DIR", help="also write the paper's figures into DIR")
     r.add_argument("--json", metavar="FILE", help="write all numbers as JSON")
@@ -299,6 +324,8 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--words", type=int, default=50, help="number of words (default: 50)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     d.add_argument("--figure", metavar="FILE", default="pfcs-demo.png", help="figure path (default: pfcs-demo.png; '' for none)")
+    d.add_argument("--speed", action="store_true", help="each shape drawn at its own speed (resampled by U(0.7, 1.4)): "
+                   "the paper's COS against warp on velocity, ms per word; no figure (seed 1: tuning, 2 and 3: held out)")
     d.set_defaults(func=cmd_demo)
     return p
 
