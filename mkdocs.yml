@@ -33,6 +33,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - The method: method.md
+  - Beyond the paper (warp): beyond.md
   - Command line: cli.md
   - Multi-channel demonstrations: channels.md
   - API reference: api.md

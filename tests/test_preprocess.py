@@ -288,3 +288,22 @@ def test_window_is_checked_against_data_when_called():
     f = preprocess.parse_smoothing("savgol:301:2")
     with pytest.raises(ValueError, match="longer than the data"):
         f(np.zeros((100, 3)))
+
+
+def test_gcv_smoothing_needs_no_parameter_and_removes_noise():
+    from pfcs.preprocess import gcv, parse_smoothing
+
+    t = np.linspace(0, 1, 400)
+    clean = np.c_[np.sin(6 * t), np.cos(3 * t)]
+    noisy = clean + np.random.default_rng(4).normal(0, 0.05, clean.shape)
+    out = gcv(noisy)
+    assert out.shape == noisy.shape
+    assert np.abs(out - clean).mean() < 0.5 * np.abs(noisy - clean).mean()
+    np.testing.assert_allclose(gcv(clean[:, 0]), gcv(clean)[:, 0], rtol=0, atol=1e-12)
+    sm = parse_smoothing(" GCV ")
+    assert sm.spec == "gcv" and sm.kind == "gcv"
+    np.testing.assert_array_equal(sm(noisy), out)
+    with pytest.raises(ValueError, match="no numbers"):
+        parse_smoothing("gcv:3")
+    with pytest.raises(ValueError, match="at least 5"):
+        gcv(np.zeros((4, 2)))

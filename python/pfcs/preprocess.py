@@ -24,7 +24,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-__all__ = ["savgol", "spline", "parse_smoothing", "Smoother", "SMOOTHING_FORMS"]
+__all__ = ["savgol", "spline", "gcv", "parse_smoothing", "Smoother", "SMOOTHING_FORMS"]
 
 #: Valid forms of a smoothing specification accepted by :func:`parse_smoothing`.
 SMOOTHING_FORMS = (
@@ -35,6 +35,7 @@ SMOOTHING_FORMS = (
     "spline                    univariate spline, SciPy's default smoothing, same length",
     "spline:NUM                univariate spline resampled to NUM samples",
     "spline:NUM:S              ... with smoothing factor S (NUM may be empty: 'spline::0.01')",
+    "gcv                       smoothing spline, strength chosen by generalised cross-validation (no parameter)",
 )
 
 
@@ -264,6 +265,44 @@ def spline(
     return out[:, 0].copy() if A.ndim == 1 else out
 
 
+def gcv(X: Any) -> np.ndarray:
+    """Smooth each dimension by a cubic smoothing spline whose strength is chosen by
+    generalised cross-validation (:func:`scipy.interpolate.make_smoothing_spline` with
+    ``lam=None``), so no window or factor is picked by hand.
+
+    GCV estimates the noise from the data itself; on the robot recordings it chooses
+    light smoothing (about half a millimetre of residual), which is what the noise is.
+    Uniform sampling is assumed (the time parameter is the sample index).
+
+    Parameters
+    ----------
+    X : array_like, shape (T,) or (T, d)
+        Demonstration; rows are samples. Must be finite, with ``T >= 5``.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 array of the input's shape.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pfcs.preprocess import gcv
+    >>> t = np.linspace(0, 1, 200)
+    >>> noisy = np.sin(6 * t) + np.random.default_rng(0).normal(0, 0.05, 200)
+    >>> bool(np.abs(gcv(noisy) - np.sin(6 * t)).mean() < np.abs(noisy - np.sin(6 * t)).mean())
+    True
+    """
+    A = _as_signal(X, "gcv")
+    if len(A) < 5:
+        raise ValueError(f"gcv: the smoothing spline needs at least 5 samples, got {len(A)}.")
+    interpolate = _require_scipy("gcv").interpolate
+    u = np.arange(len(A), dtype=np.float64)
+    if A.ndim == 1:
+        return interpolate.make_smoothing_spline(u, A)(u)
+    return np.column_stack([interpolate.make_smoothing_spline(u, A[:, j])(u) for j in range(A.shape[1])])
+
+
 def _identity(X: Any) -> np.ndarray:
     """No smoothing: return `X` as a float64 array (validated like the smoothers)."""
     return _as_signal(X, "none").copy()
@@ -287,9 +326,9 @@ class Smoother:
     __slots__ = ("kind", "params", "_func")
 
     def __init__(self, kind: str, **params: Any) -> None:
-        funcs = {"none": _identity, "savgol": savgol, "spline": spline}
+        funcs = {"none": _identity, "savgol": savgol, "spline": spline, "gcv": gcv}
         if kind not in funcs:
-            raise ValueError(f"unknown smoothing kind {kind!r}; valid: none, savgol, spline.")
+            raise ValueError(f"unknown smoothing kind {kind!r}; valid: none, savgol, spline, gcv.")
         self.kind = kind
         self.params = dict(params)
         self._func: Callable[..., np.ndarray] = functools.partial(funcs[kind], **params)
@@ -299,8 +338,8 @@ class Smoother:
 
     @property
     def spec(self) -> str:
-        if self.kind == "none":
-            return "none"
+        if self.kind in ("none", "gcv"):
+            return self.kind
         if self.kind == "savgol":
             return f"savgol:{self.params['window']}:{self.params['order']}"
         num = self.params.get("num")
@@ -381,6 +420,10 @@ def parse_smoothing(spec: str) -> Smoother:
 
     if kind == "none" and not args:
         return Smoother("none")
+    if kind == "gcv":
+        if args:
+            raise bad("gcv takes no numbers (its strength is chosen by cross-validation)")
+        return Smoother("gcv")
     if kind == "savgol":
         if len(args) > 2:
             raise bad("savgol takes at most two numbers, WINDOW and ORDER")

@@ -157,6 +157,41 @@ def format_table(results: Sequence[ChoiceResult], header: bool = True) -> str:
     return "\n".join(lines)
 
 
+def figure(results: Sequence[ChoiceResult], path) -> str:
+    """Histogram of overall accuracy over the choices, one panel per method."""
+    from ..plot import _mpl, _new_figure, save
+
+    _mpl()
+    fig = _new_figure(None, (7.0, 1.5 * len(results) + 0.6))
+    bins = np.linspace(0, 100, 51)
+    for i, r in enumerate(results):
+        ax = fig.add_subplot(len(results), 1, i + 1)
+        v = 100 * np.array(list(r.overall.values()))
+        ax.hist(v, bins=bins, color="#4477aa" if r.method.startswith("pfcs") else "#cc6677")
+        mean, lo, hi = r.summary("all")
+        ax.set_title(f"{r.method}: mean {mean:.1f}%, min {lo:.1f}%, max {hi:.1f}%", fontsize=8, loc="left")
+        ax.set_yticks([])
+        ax.tick_params(labelsize=7)
+        if i < len(results) - 1:
+            ax.set_xticklabels([])
+    ax.set_xlabel(f"overall accuracy (%) over the {len(results[0].overall)} choices of representative", fontsize=8)
+    fig.tight_layout()
+    save(fig, path)
+    return str(path)
+
+
+def to_dict(results: Sequence[ChoiceResult]) -> dict:
+    """JSON-ready numbers of every result."""
+    return {
+        r.method: {
+            "all": r.summary("all"), "tune": r.summary("tune"), "held": r.summary("held"),
+            "all_demos": r.all_demos, "per_class": dict(zip(r.classes, r.class_means())),
+            "seconds_per_call": r.seconds_per_call,
+        }
+        for r in results
+    }
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     import argparse
 
@@ -164,6 +199,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--methods", default=";".join(DEFAULT_METHODS), help="names separated by semicolons, or 'all'")
     p.add_argument("--data", default=None, help="table-setting data directory (default: found upward)")
     p.add_argument("--limit", type=int, default=None, help="every k-th choice only (quick look)")
+    p.add_argument("--json", default=None, help="write the numbers as JSON")
+    p.add_argument("--figure", default=None, help="write a histogram figure (.png or .pdf)")
     a = p.parse_args(argv)
     names = list(METHODS) if a.methods == "all" else [m.strip() for m in a.methods.split(";")]
     unknown = [m for m in names if m not in METHODS]
@@ -172,6 +209,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     results = run(names, a.data, a.limit, progress=lambda line: print(line, flush=True))
     print()
     print(format_table(results))
+    if a.json:
+        import json
+
+        with open(a.json, "w") as f:
+            json.dump(to_dict(results), f, indent=1)
+    if a.figure:
+        print("wrote", figure(results, a.figure))
     return 0
 
 

@@ -1,0 +1,87 @@
+"""Speed of metric="warp" against the paper's COS on the same input (issue 6: "no slower
+than 3x the paper's COS"), and how warp scales with T.
+
+    RAYON_NUM_THREADS=1 python benches/warp_speed.py            # table-setting, 64 choices
+    RAYON_NUM_THREADS=1 python benches/warp_speed.py --scaling  # + generated T = 1e4 .. 1e6
+
+Table-setting: for 64 representative choices (every 16th of the 1024), interleaved repeat
+by repeat, the median time of one `pfcs.segment` call of:
+  * paper COS gaps on position (the paper's input and its best method),
+  * warp once on position,
+  * warp once on position + gripper_log, channels combined beforehand (combining is a
+    per-recording preprocessing step, timed separately).
+The ratio is median(warp) / median(COS) per choice, then the median over choices.
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import statistics
+import sys
+import time
+
+import numpy as np
+
+import pfcs
+from pfcs.channels import combine
+from pfcs.experiments.table_setting import TASK
+from pfcs.io import load_table_setting
+
+
+def best_of(f, repeats=7):
+    f()  # warm-up
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def table_setting(n_every=16):
+    ts = load_table_setting()
+    classes = ts.classes
+    stems = {c: sorted(ts.subtasks_of(c)) for c in classes}
+    X = ts.full_tasks[TASK]
+    chans = ("position", "gripper_log")
+    demo_c = ts.channels(TASK, chans)
+    subs_c = {s: ts.channels(s, chans) for s in ts.subtasks}
+    rows = []
+    for ch in list(itertools.product(*(stems[c] for c in classes)))[::n_every]:
+        pos = {c: ts.subtasks[s] for c, s in zip(classes, ch)}
+        t0 = time.perf_counter()
+        Xc, Yc, _ = combine(demo_c, {c: subs_c[s] for c, s in zip(classes, ch)})
+        t_combine = time.perf_counter() - t0
+        cos = best_of(lambda: pfcs.segment(X, pos, metric="cos", mode="gaps"))
+        wp = best_of(lambda: pfcs.segment(X, pos, metric="warp", mode="once"))
+        wg = best_of(lambda: pfcs.segment(Xc, Yc, metric="warp", mode="once"))
+        rows.append((cos, wp, wg, t_combine))
+    a = np.array(rows)
+    med = np.median(a, axis=0)
+    print(f"table-setting, {len(rows)} choices, medians of 7 repeats per choice (ms):")
+    print(f"  paper COS gaps, position          {1e3 * med[0]:7.2f}")
+    print(f"  warp once, position               {1e3 * med[1]:7.2f}   ratio to COS {np.median(a[:, 1] / a[:, 0]):.2f}")
+    print(f"  warp once, position + gripper_log {1e3 * med[2]:7.2f}   ratio to COS {np.median(a[:, 2] / a[:, 0]):.2f}")
+    print(f"  (combining the channels, once per choice: {1e3 * med[3]:.2f} ms)")
+
+
+def scaling():
+    rng = np.random.default_rng(0)
+    print("generated: d=3, M=5 sub-tasks of 2000 samples, warp once (auto stride) vs paper COS gaps (ms):")
+    for T in (10_000, 100_000, 1_000_000):
+        X = np.cumsum(rng.standard_normal((T, 3)), axis=0) * 0.01
+        cuts = np.linspace(0, T - 2000, 5).astype(int)
+        subs = {f"s{i}": X[a:a + 2000] + rng.normal(0, 1e-3, (2000, 3)) for i, a in enumerate(cuts)}
+        cos = best_of(lambda: pfcs.segment(X, subs, metric="cos", mode="gaps"), 3)
+        wp = best_of(lambda: pfcs.segment(X, subs, metric="warp", mode="repeat"), 3)
+        print(f"  T={T:>9,}  COS gaps {1e3 * cos:9.2f}   warp repeat {1e3 * wp:9.2f}   ratio {wp / cos:.2f}")
+
+
+if __name__ == "__main__":
+    p = argparse.ArgumentParser()
+    p.add_argument("--scaling", action="store_true")
+    a = p.parse_args()
+    table_setting()
+    if a.scaling:
+        scaling()
+    sys.exit(0)
