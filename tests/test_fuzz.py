@@ -123,12 +123,12 @@ def problems(draw):
     else:
         subtasks = subs
     option = st.one_of(
-        st.sampled_from(["cos", "sse", "ccs", "COS", "fill", "gaps", "Gaps", "auto", "direct", "fft", "FFT"]),
+        st.sampled_from(["cos", "sse", "ccs", "COS", "warp", "fill", "gaps", "Gaps", "once", "repeat", "auto", "direct", "fft", "FFT"]),
         st.text(max_size=5),
         st.sampled_from([None, 0, 1.5, True, b"cos", ["cos"], ("sse",)]),
     )
     opts = {}
-    for name, valid in (("metric", pfcs.METRICS), ("mode", pfcs.MODES), ("method", pfcs.METHODS)):
+    for name, valid in (("metric", pfcs.ALL_METRICS), ("mode", pfcs.MODES + pfcs.WARP_MODES), ("method", pfcs.METHODS)):
         if not draw(RARE):
             opts[name] = draw(st.sampled_from(valid)) if draw(OFTEN) else draw(option)
     return demo, subtasks, opts
@@ -155,6 +155,17 @@ def check_segmentation(s, demo, subtasks):
     assert isinstance(s, pfcs.Segmentation)
     assert s.labels.dtype == np.int64 and s.labels.shape == (t,)
     assert ((s.labels >= -1) & (s.labels < m)).all()
+    if s.metric == "warp":  # every sample explained, no curves, a confidence per segment
+        assert (s.labels >= 0).all() and s.curves == ()
+        assert len(s.confidence) == len(s.segments) and all(0 <= c <= 1 for c in s.confidence)
+        pos = 0
+        for seg in s.segments:
+            assert seg.start == pos and seg.stop > seg.start and (s.labels[seg.start:seg.stop] == seg.label).all()
+            pos = seg.stop
+        assert pos == t
+        if s.mode == "once":
+            assert sorted(g.label for g in s.segments) == list(range(m))
+        return
     if s.mode == "fill":
         assert (s.labels >= 0).all()
     assert s.scores.dtype == np.float64 and s.scores.shape == (t, m)

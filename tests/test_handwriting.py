@@ -324,3 +324,218 @@ def test_cli_demo_prints_the_table_and_writes_the_figure(tmp_path, capsys):
     assert cli.main(["demo", "--words", "3", "--figure", str(out)]) == 0
     text = capsys.readouterr().out
     assert "class 1" in text and "spline" in text and out.exists()
+
+
+# ----------------------------------------------------------------------------- speed changes
+from pfcs.datasets import retime_word  # noqa: E402
+from pfcs.experiments.handwriting import (  # noqa: E402
+    SPEED_METHODS,
+    SpeedMethod,
+    SpeedResult,
+    speed_run,
+    speed_words,
+)
+
+
+def test_retime_word_resamples_each_shape_and_keeps_the_path():
+    w = make_word(SHAPES3, np.random.default_rng(3))
+    r = retime_word(w, [0.7, 1.0, 1.4])
+    assert r.starts == (0, 700, 1700) and r.stops == (700, 1700, 3100) and r.demo.shape == (3100, 2)
+    assert r.classes == w.classes and r.names == w.names and r.word_demos == w.word_demos
+    assert all(np.array_equal(r.templates[k], w.templates[k]) for k in w.names)
+    # the unchanged shape is the same samples; the others start and end where they did
+    np.testing.assert_allclose(r.demo[700:1700], w.demo[1000:2000], rtol=0, atol=1e-9)
+    for (a, b), (c, d) in zip(zip(w.starts, w.stops), zip(r.starts, r.stops)):
+        np.testing.assert_allclose(r.demo[c], w.demo[a], atol=1e-9)
+        np.testing.assert_allclose(r.demo[d - 1], w.demo[b - 1], atol=1e-9)
+    for s in r.starts[1:]:  # chained as make_word chains: the pen rests one sample at a joint
+        np.testing.assert_array_equal(r.demo[s], r.demo[s - 1])
+    truth = r.truth()
+    for c, a, b in zip(r.classes, r.starts, r.stops):
+        assert np.all(truth[a:b] == r.names.index(c))
+    # the retimed path lies on the original polyline: resampled back it is close to it
+    slow = retime_word(w, [2.0, 2.0, 2.0])
+    np.testing.assert_allclose(slow.demo[::2][:1000], w.demo[:1000], atol=0.5)
+
+
+def test_retime_word_rejects_bad_factors():
+    w = make_word(SHAPES3, np.random.default_rng(3))
+    with pytest.raises(ValueError, match="one factor per shape"):
+        retime_word(w, [1.0, 1.0])
+    with pytest.raises(ValueError, match="positive"):
+        retime_word(w, [1.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match="at least 2"):
+        retime_word(w, [1.0, 1e-4, 1.0])
+    with pytest.raises(TypeError, match="Word"):
+        retime_word(w.demo, [1.0])
+
+
+def test_speed_words_lengths_truth_and_distinct_shapes():
+    words = speed_words(6, seed=1)
+    plain = make_words(6, 3, seed=1)
+    for w, p in zip(words, plain):
+        lengths = [b - a for a, b in zip(w.starts, w.stops)]
+        assert all(700 <= n <= 1400 for n in lengths) and sum(lengths) == len(w.demo)
+        assert w.starts[0] == 0 and all(w.starts[j + 1] == w.stops[j] for j in range(2))
+        # no shape twice in a word: "each sub-task exactly once" holds by construction
+        assert len(set(w.classes)) == 3 and set(w.names) == set(w.classes)
+        assert w.classes == p.classes and w.word_demos == p.word_demos
+        assert all(np.array_equal(w.templates[k], p.templates[k]) for k in p.names)
+        assert all(len(t) == 1000 for t in w.templates.values())
+        truth = w.truth()
+        assert truth.shape == (len(w.demo),) and truth.min() >= 0
+        assert [int(np.sum(truth == w.names.index(c))) for c in w.classes] == lengths
+    # deterministic, and the first words do not depend on how many are drawn
+    again = speed_words(3, seed=1)
+    assert all(np.array_equal(a.demo, b.demo) for a, b in zip(words, again))
+    assert not np.array_equal(speed_words(1, seed=2)[0].demo[:100], words[0].demo[:100])
+    with pytest.raises(ValueError, match="low <= high"):
+        speed_words(1, low=1.5, high=1.0)
+
+
+def test_speed_words_are_the_research_construction():
+    """research/lasa_speed.py: make_words(n, 3, seed), then default_rng(1000 + seed) draws
+    one U(0.7, 1.4) factor per shape in order; linear interpolation; rechained."""
+    w = make_words(2, 3, seed=1)[1]
+    rng = np.random.default_rng(1001)
+    for _ in range(3):
+        rng.uniform(0.7, 1.4)  # the first word's factors
+    pieces = []
+    for a, b in zip(w.starts, w.stops):
+        P = w.demo[a:b]
+        n = int(round(len(P) * rng.uniform(0.7, 1.4)))
+        g = np.linspace(0, len(P) - 1, n)
+        P = np.stack([np.interp(g, np.arange(len(P)), P[:, d]) for d in range(2)], 1)
+        if pieces:
+            P = P - P[0] + pieces[-1][-1]
+        pieces.append(P)
+    np.testing.assert_array_equal(speed_words(2, seed=1)[1].demo, np.vstack(pieces))
+
+
+def test_velocity_scale_does_not_change_warp():
+    w = speed_words(2, seed=1)[1]
+    V = np.diff(w.demo, axis=0, prepend=w.demo[:1])
+    Y = {k: np.diff(y, axis=0, prepend=y[:1]) for k, y in w.templates.items()}
+    for mode in ("once", "repeat"):
+        a = pfcs.segment(V, Y, metric="warp", mode=mode).labels
+        b = pfcs.segment(V * 1000.0, {k: y * 1000.0 for k, y in Y.items()}, metric="warp", mode=mode).labels
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.fixture(scope="module")
+def speed_result():
+    return speed_run(n_words=10, seed=1)
+
+
+def test_warp_on_velocity_beats_the_paper_cos_on_speed_changed_words(speed_result):
+    r = speed_result
+    mean = {m: float(np.mean(r.overall[m])) for m in r.methods}
+    cos_gaps, cos_fill = mean[SpeedMethod("cos", "gaps")], mean[SpeedMethod("cos", "fill")]
+    warp_one = mean[SpeedMethod("warp", "once", "velocity", "one")]
+    warp_all = mean[SpeedMethod("warp", "once", "velocity", "all")]
+    assert warp_one > max(cos_gaps, cos_fill) + 0.1
+    assert warp_all >= 0.95 and warp_all > max(cos_gaps, cos_fill) + 0.15
+    assert min(r.overall[SpeedMethod("warp", "once", "velocity", "all")]) > 0.9
+    # positions cannot be warped onto templates drawn elsewhere on the page
+    assert mean[SpeedMethod("warp", "once", "position", "one")] < warp_one - 0.3
+    assert r.best().metric == "warp" and r.best().features == "velocity"
+
+
+def test_speed_result_table_dict_and_times(speed_result):
+    r = speed_result
+    assert isinstance(r, SpeedResult) and r.methods == SPEED_METHODS and r.n_words == 10
+    for m in r.methods:
+        o, pp, t = r.overall[m], r.per_position[m], r.seconds[m]
+        assert o.shape == (10,) and pp.shape == (10, 3) and t.shape == (10,)
+        assert np.all((o >= 0) & (o <= 1)) and np.all(t > 0) and not o.flags.writeable
+    text = str(r)
+    assert "speed changes" in text and "ms/word" in text and text.count("WARP") == 5
+    d = json.loads(json.dumps(r.to_dict()))
+    assert d["speed_range"] == [0.7, 1.4] and len(d["summary"]) == len(SPEED_METHODS)
+    assert all(700 <= n <= 1400 for w in d["words"] for n in w["samples"])
+    s = r.summary("warp once velocity all")
+    assert s["ms"] > 0 and s["min"] <= s["mean"] <= s["max"]
+    assert "warp" in repr(r)
+
+
+def test_speed_run_methods_are_validated():
+    r = speed_run(1, seed=1, methods=["warp repeat velocity all", ("cos", "fill")])
+    assert [m.label for m in r.methods] == ["warp repeat velocity all", "cos fill position one"]
+    for bad, match in [
+        ("warp fill velocity one", "mode"),
+        ("cos once", "mode"),
+        ("dtw once", "metric"),
+        ("warp once speed one", "features"),
+        ("warp once velocity two", "templates"),
+        ("warp", "metric, mode"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            speed_run(1, methods=[bad])
+
+
+def test_speed_from_main_and_cli(tmp_path, capsys, monkeypatch):
+    from pfcs import cli
+
+    assert handwriting.main(["--speed", "--words", "2", "--seed", "2"]) == 0
+    assert "speed changes" in capsys.readouterr().out
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["demo", "--speed", "--words", "2", "--seed", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "(seed 3)" in text and "ms/word" in text and "velocity" in text
+    assert not (tmp_path / "pfcs-demo.png").exists()  # no figure for the speed table
+    assert cli.main(["demo", "--speed", "--connect", "--words", "1", "--seed", "1"]) == 0
+    assert "connecting strokes" in capsys.readouterr().out
+
+
+def test_connect_word_adds_strokes_between_shapes():
+    from pfcs.datasets import connect_word
+
+    w = make_word(SHAPES3, np.random.default_rng(3))
+    c = connect_word(w, [[10.0, 0.0], [3.0, 4.0]])
+    step = np.mean(np.linalg.norm(np.diff(w.demo, axis=0), axis=1))
+    n1, n2 = (int(round(10.0 / step)), int(round(5.0 / step)))
+    assert c.strokes == ((1000, 1000 + n1), (2000 + n1, 2000 + n1 + n2))
+    assert c.starts == (0, 1000 + n1, 2000 + n1 + n2) and c.stops == (1000, 2000 + n1, 3000 + n1 + n2)
+    assert len(c.demo) == 3000 + n1 + n2
+    truth = c.truth()
+    assert [int(np.sum(truth == i)) for i in range(3)] == [1000] * 3 and int(np.sum(truth == -1)) == n1 + n2
+    for (a, b) in c.strokes:
+        assert np.all(truth[a:b] == -1)
+    # the shapes are the word's, moved by the offsets so far; the strokes join them smoothly
+    np.testing.assert_array_equal(c.demo[:1000], w.demo[:1000])
+    np.testing.assert_allclose(c.demo[c.starts[1]:c.stops[1]], w.demo[1000:2000] + [10, 0], atol=1e-9)
+    np.testing.assert_allclose(c.demo[c.starts[2]:], w.demo[2000:] + [13, 4], atol=1e-9)
+    assert np.max(np.linalg.norm(np.diff(c.demo, axis=0), axis=1)) < 3 * step + np.max(
+        np.linalg.norm(np.diff(w.demo, axis=0), axis=1)
+    )
+    assert {k: v.shape for k, v in c.pieces().items()} == {k: (1000, 2) for k in c.names}
+    with pytest.raises(ValueError, match="offset per joint"):
+        connect_word(w, [[1.0, 0.0]])
+    with pytest.raises(ValueError, match="already"):
+        connect_word(c, [[1.0, 0.0], [1.0, 0.0]])
+    with pytest.raises(ValueError, match="before connect_word"):
+        retime_word(c, [1.0, 1.0, 1.0])
+
+
+def test_speed_words_with_connecting_strokes():
+    plain, joined = speed_words(5, seed=2), speed_words(5, seed=2, connect=True)
+    for p, j in zip(plain, joined):
+        assert j.classes == p.classes and len(j.strokes) == 2
+        assert [b - a for a, b in zip(j.starts, j.stops)] == [b - a for a, b in zip(p.starts, p.stops)]
+        for (a, b), s in zip(j.strokes, j.starts[1:]):
+            assert b == s and 30 <= b - a <= 300
+        assert len(j.demo) == len(p.demo) + sum(b - a for a, b in j.strokes)
+
+
+def test_speed_run_scores_strokes_as_asked():
+    ms = ["warp once velocity all", "cos fill"]
+    skip = speed_run(3, seed=1, methods=ms, connect=True)
+    nxt = speed_run(3, seed=1, methods=ms, connect=True, strokes="next")
+    prev = speed_run(3, seed=1, methods=ms, connect=True, strokes="prev")
+    m = SpeedMethod("warp", "once", "velocity", "all")
+    assert skip.connect and "not scored" in str(skip) and "next shape" in str(nxt)
+    # stroke samples labelled with one neighbour are right under one convention only
+    assert np.all(skip.overall[m] >= np.minimum(nxt.overall[m], prev.overall[m]))
+    assert float(np.mean(skip.overall[m])) >= 0.95
+    with pytest.raises(ValueError, match="strokes"):
+        speed_run(1, connect=True, strokes="both")

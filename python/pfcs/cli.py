@@ -219,11 +219,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         print()
         print(choices.format_table(results))
         if args.json:
-            Path(args.json).write_text(json.dumps({r.method: {"all": r.summary("all"), "tune": r.summary("tune"),
-                                                               "held": r.summary("held"), "all_demos": r.all_demos,
-                                                               "per_class": r.class_means(),
-                                                               "seconds_per_call": r.seconds_per_call} for r in results}, indent=1))
+            Path(args.json).write_text(json.dumps(choices.to_dict(results), indent=1))
             print(f"wrote {args.json}")
+        if args.figures:
+            Path(args.figures).mkdir(parents=True, exist_ok=True)
+            print("wrote", choices.figure(results, Path(args.figures) / "choices.png"))
         return 0
     channels = getattr(args, "channels", None)
     result = table_setting.reproduce(args.data, channels=channels)
@@ -241,7 +241,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from .experiments import handwriting
 
     if getattr(args, "speed", False):  # each shape at its own speed: COS vs warp (no figure)
-        print(handwriting.speed_run(n_words=args.words, seed=args.seed))
+        print(handwriting.speed_run(n_words=args.words, seed=args.seed, connect=args.connect))
         return 0
     result = handwriting.run(n_words=args.words, seed=args.seed)
     print(result)
@@ -326,6 +326,7 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--figure", metavar="FILE", default="pfcs-demo.png", help="figure path (default: pfcs-demo.png; '' for none)")
     d.add_argument("--speed", action="store_true", help="each shape drawn at its own speed (resampled by U(0.7, 1.4)): "
                    "the paper's COS against warp on velocity, ms per word; no figure (seed 1: tuning, 2 and 3: held out)")
+    d.add_argument("--connect", action="store_true", help="with --speed: a connecting stroke (5-15 mm, not scored) between shapes")
     d.set_defaults(func=cmd_demo)
     return p
 

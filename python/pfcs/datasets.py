@@ -14,6 +14,9 @@ which carries the data inside its wheel (later releases download it at first use
 * :func:`make_word` -- a "word": several shapes drawn one after another in one stroke,
   with ground truth and templates (other demonstrations of the same shapes) for
   segmentation, as in the paper's handwriting experiment.
+* :func:`retime_word` -- the same word with every shape drawn at its own speed (each
+  shape's samples resampled by a factor), for the speed-change experiment.
+* :func:`connect_word` -- the same word with a connecting stroke between shapes.
 
 Only :func:`lasa_demos` and :func:`make_word` need the package; it is imported on the
 first call, so ``import pfcs.datasets`` always works.
@@ -38,6 +41,8 @@ __all__ = [
     "lasa_demos",
     "Word",
     "make_word",
+    "retime_word",
+    "connect_word",
 ]
 
 #: The 30 shapes of the LASA handwriting data set, sorted by name.
@@ -181,6 +186,11 @@ class Word:
         For each segment, the index (0..6) of the demonstration used in the word.
     template_demos : dict of str to int
         For each template, the index of the demonstration used.
+    strokes : tuple of (int, int)
+        Connecting strokes of :func:`connect_word`: per joint the samples ``a:b`` of the
+        pen's travel from one shape to the next, part of no shape (label -1 in
+        :meth:`truth`, so not scored). Empty for the words of :func:`make_word`, whose
+        shapes join directly.
     """
 
     demo: np.ndarray
@@ -189,6 +199,7 @@ class Word:
     templates: Dict[str, np.ndarray]
     word_demos: Tuple[int, ...] = ()
     template_demos: Dict[str, int] = field(default_factory=dict)
+    strokes: Tuple[Tuple[int, int], ...] = ()
 
     @property
     def names(self) -> Tuple[str, ...]:
@@ -197,14 +208,22 @@ class Word:
 
     @property
     def stops(self) -> Tuple[int, ...]:
-        """Exclusive end of each segment."""
+        """Exclusive end of each segment (where the next shape, or the connecting stroke
+        to it, begins)."""
+        if self.strokes:
+            return tuple(a for a, _ in self.strokes) + (len(self.demo),)
         return tuple(self.starts[1:]) + (len(self.demo),)
 
     def truth(self) -> np.ndarray:
-        """Ground-truth labels, int64 ``(T,)``: per sample the index of its shape in :attr:`names`."""
+        """Ground-truth labels, int64 ``(T,)``: per sample the index of its shape in
+        :attr:`names`; -1 on connecting strokes (:attr:`strokes`), which
+        :func:`pfcs.evaluate.accuracy` does not score."""
         from .evaluate import labels_from_segments
 
-        return labels_from_segments(list(self.starts), list(self.classes), len(self.demo), self.names)
+        labels = labels_from_segments(list(self.starts), list(self.classes), len(self.demo), self.names)
+        for a, b in self.strokes:
+            labels[a:b] = -1
+        return labels
 
     def pieces(self) -> Dict[str, np.ndarray]:
         """The word cut at its ground truth: shape name -> its samples of :attr:`demo`
@@ -320,4 +339,151 @@ def make_word(
         templates=templates,
         word_demos=tuple(word_idx),
         template_demos=template_demos,
+    )
+
+
+def _resample(path: np.ndarray, n: int) -> np.ndarray:
+    """`path` (t, d) linearly interpolated onto `n` samples evenly spaced in its sample
+    time; the first and last samples are kept exactly."""
+    t = len(path)
+    grid = np.linspace(0.0, t - 1.0, n)
+    src = np.arange(t, dtype=np.float64)
+    return np.stack([np.interp(grid, src, path[:, c]) for c in range(path.shape[1])], axis=1)
+
+
+def retime_word(word: Word, factors: Sequence[float]) -> Word:
+    """The same word with every shape drawn at its own speed.
+
+    Shape ``j`` of `word` (its ``t_j`` samples, ``word.demo[starts[j]:stops[j]]``) is
+    resampled by linear interpolation onto ``round(t_j * factors[j])`` samples (factor
+    > 1: drawn more slowly, more samples; < 1: faster), keeping its first and last sample,
+    and the pieces are chained again as :func:`make_word` chains them (each piece
+    translated to start on the previous piece's last sample), so the path of the word is
+    unchanged, only the speed along it. Templates, classes and demonstration indices are
+    those of `word`, so :meth:`Word.truth` and :meth:`Word.pieces` refer to the new
+    samples.
+
+    Parameters
+    ----------
+    word : Word
+        A word of :func:`make_word`.
+    factors : sequence of float
+        One positive factor per shape of the word, in writing order.
+
+    Returns
+    -------
+    Word
+
+    Raises
+    ------
+    ValueError
+        For a wrong number of factors, or a factor that leaves a shape fewer than 2 samples.
+
+    Examples
+    --------
+    >>> w = make_word(["GShape", "Sine", "Worm"], np.random.default_rng(1))  # doctest: +SKIP
+    >>> retime_word(w, [0.7, 1.0, 1.4]).starts                              # doctest: +SKIP
+    (0, 700, 1700)
+    """
+    if not isinstance(word, Word):
+        raise TypeError(f"retime_word: word must be a pfcs.datasets.Word, got {type(word).__name__}.")
+    if word.strokes:
+        raise ValueError("retime_word: retime the word before connect_word adds connecting strokes.")
+    f = np.asarray(factors, dtype=np.float64).reshape(-1)
+    if len(f) != len(word.classes):
+        raise ValueError(
+            f"retime_word: give one factor per shape ({len(word.classes)}), got {len(f)}."
+        )
+    if not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise ValueError(f"retime_word: factors must be positive and finite, got {f.tolist()}.")
+    parts = []
+    starts = []
+    T = 0
+    for j, (a, b) in enumerate(zip(word.starts, word.stops)):
+        n = int(round((b - a) * float(f[j])))
+        if n < 2:
+            raise ValueError(
+                f"retime_word: factor {f[j]} leaves shape {word.classes[j]!r} {n} sample(s); "
+                "a shape needs at least 2."
+            )
+        piece = _resample(word.demo[a:b], n)
+        if parts:
+            piece = piece - piece[0] + parts[-1][-1]
+        starts.append(T)
+        T += n
+        parts.append(piece)
+    return Word(
+        demo=np.ascontiguousarray(np.concatenate(parts, axis=0)),
+        starts=tuple(starts),
+        classes=word.classes,
+        templates={k: v.copy() for k, v in word.templates.items()},
+        word_demos=word.word_demos,
+        template_demos=dict(word.template_demos),
+    )
+
+
+def connect_word(word: Word, offsets: Sequence[Sequence[float]]) -> Word:
+    """The same word with a connecting stroke from each shape to the next.
+
+    At joint ``j`` (between shape ``j`` and ``j + 1``) the pen travels from the end of shape
+    ``j`` by ``offsets[j]`` (dx, dy in mm) along a straight line, with a smooth speed profile
+    (``(1 - cos(pi u)) / 2``: starting and ending at rest, as the LASA shapes do), and shape
+    ``j + 1`` and everything after it is moved by that offset. The stroke takes as many
+    samples as the word takes on average for that distance (its length divided by the mean
+    distance between consecutive samples of the word), at least 1. The stroke's samples lie
+    in :attr:`Word.strokes` and are labelled -1 by :meth:`Word.truth` (part of no shape, not
+    scored); nothing in the templates corresponds to them.
+
+    Parameters
+    ----------
+    word : Word
+        A word without connecting strokes (from :func:`make_word` or :func:`retime_word`).
+    offsets : sequence of (float, float)
+        One displacement per joint (``len(word.classes) - 1``).
+
+    Returns
+    -------
+    Word
+    """
+    if not isinstance(word, Word):
+        raise TypeError(f"connect_word: word must be a pfcs.datasets.Word, got {type(word).__name__}.")
+    if word.strokes:
+        raise ValueError("connect_word: the word already has connecting strokes.")
+    off = np.asarray(offsets, dtype=np.float64)
+    joints = len(word.classes) - 1
+    if off.shape != (joints, word.demo.shape[1]) and not (joints == 0 and off.size == 0):
+        raise ValueError(
+            f"connect_word: give one ({word.demo.shape[1]}-D) offset per joint, "
+            f"i.e. shape ({joints}, {word.demo.shape[1]}); got {off.shape}."
+        )
+    if not np.all(np.isfinite(off)):
+        raise ValueError("connect_word: offsets must be finite.")
+    step = float(np.mean(np.linalg.norm(np.diff(word.demo, axis=0), axis=1)))
+    parts = []
+    starts = []
+    strokes = []
+    shift = np.zeros(word.demo.shape[1])
+    T = 0
+    for j, (a, b) in enumerate(zip(word.starts, word.stops)):
+        if j > 0:
+            d = off[j - 1]
+            n = max(1, int(round(float(np.linalg.norm(d)) / step))) if step > 0 else 1
+            u = np.arange(1, n + 1) / (n + 1.0)
+            line = parts[-1][-1] + np.outer((1.0 - np.cos(np.pi * u)) / 2.0, d)
+            strokes.append((T, T + n))
+            parts.append(line)
+            T += n
+            shift = shift + d
+        piece = word.demo[a:b] + shift
+        starts.append(T)
+        parts.append(piece)
+        T += b - a
+    return Word(
+        demo=np.ascontiguousarray(np.concatenate(parts, axis=0)),
+        starts=tuple(starts),
+        classes=word.classes,
+        templates={k: v.copy() for k, v in word.templates.items()},
+        word_demos=word.word_demos,
+        template_demos=dict(word.template_demos),
+        strokes=tuple(strokes),
     )
