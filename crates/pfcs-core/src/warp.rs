@@ -295,36 +295,29 @@ impl Frames {
     }
 }
 
-/// One time step `k` of one template's column: `b[m] = dist[m] + min(a[m], a[m-1], a[m-2])`,
-/// frame 0 also from `entry`; the start sample (`sa`, kept as f64 so every lane has one
-/// width and the loop vectorises; exact below 2^53) follows the minimum.
+/// One time step of one template's column: `b[m] = dist[m] + min(a[m], a[m-1], a[m-2])`,
+/// frame 0 also from `entry` (the best chain ending at the previous sample). Costs only:
+/// where a segment started is recovered afterwards by [`Chain::start_of`], so this loop
+/// moves half the data it would with start samples carried along.
 #[inline(always)]
-fn relax(a: &[f64], sa: &[f64], b: &mut [f64], sb: &mut [f64], dist: &[f64], entry: f64, k: f64) {
+fn relax(a: &[f64], b: &mut [f64], dist: &[f64], entry: f64) {
+    let min = |p: f64, q: f64| if p < q { p } else { q };
     let len = a.len();
-    let enter = entry < a[0];
-    b[0] = if enter { entry } else { a[0] } + dist[0];
-    sb[0] = if enter { k } else { sa[0] };
+    b[0] = min(entry, a[0]) + dist[0];
     if len > 1 {
-        let step = a[0] < a[1];
-        b[1] = if step { a[0] } else { a[1] } + dist[1];
-        sb[1] = if step { sa[0] } else { sa[1] };
+        b[1] = min(a[0], a[1]) + dist[1];
     }
     if len < 3 {
         return;
     }
     let n = len - 2;
     let (skip, step, stay) = (&a[..n], &a[1..n + 1], &a[2..]);
-    let (s_skip, s_step, s_stay) = (&sa[..n], &sa[1..n + 1], &sa[2..]);
-    let (bb, ss, dd) = (&mut b[2..], &mut sb[2..], &dist[2..]);
-    for i in 0..n {
-        // Starts are chosen by arithmetic (exact: small integers times 0 or 1), which
-        // compiles to vector blends where a select would become per-lane loads.
-        let by_step = (step[i] < stay[i]) as u8 as f64;
-        let c = if step[i] < stay[i] { step[i] } else { stay[i] };
-        let f = s_stay[i] + by_step * (s_step[i] - s_stay[i]);
-        let by_skip = (skip[i] < c) as u8 as f64;
-        bb[i] = if skip[i] < c { skip[i] } else { c } + dd[i];
-        ss[i] = f + by_skip * (s_skip[i] - f);
+    for ((bb, dd), ((&k, &p), &s)) in b[2..]
+        .iter_mut()
+        .zip(&dist[2..])
+        .zip(skip.iter().zip(step).zip(stay))
+    {
+        *bb = min(k, min(p, s)) + dd;
     }
 }
 
@@ -415,42 +408,45 @@ impl Chain {
         Chain::new(ys, &moves, 2, 1)
     }
 
-    /// The best chain over `x`: (template, start, stop, cost) per segment, or `None` if no
-    /// chain reaches the end.
+    /// The cost of the best chain over `x` (`inf` if none reaches the end).
+    fn cost(&self, x: ArrayView2<f64>) -> f64 {
+        let x = x.as_standard_layout();
+        let xs = x.as_slice().expect("standard layout");
+        let (end_cost, _) = self.forward(xs, x.ncols());
+        end_cost[(x.nrows() - 1) * self.states + self.accept]
+    }
+
+    /// The forward pass over `xs` (row-major, `d` columns): per sample and chain state, the
+    /// cost of the best chain ending there and its last row.
     ///
     /// On x86-64 CPUs with AVX2 the same code is compiled a second time for 4-lane vectors
     /// (about twice as fast); the operations and their order are the same (no FMA
     /// contraction in Rust), so the result is bit-identical on every CPU.
-    fn run(&self, x: ArrayView2<f64>) -> Option<Segments> {
+    fn forward(&self, xs: &[f64], d: usize) -> (Vec<f64>, Vec<usize>) {
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked on the line above.
-            return unsafe { self.run_avx2(x) };
+            return unsafe { self.forward_avx2(xs, d) };
         }
-        self.run_portable(x)
+        self.forward_portable(xs, d)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn run_avx2(&self, x: ArrayView2<f64>) -> Option<Segments> {
-        self.run_portable(x)
+    unsafe fn forward_avx2(&self, xs: &[f64], d: usize) -> (Vec<f64>, Vec<usize>) {
+        self.forward_portable(xs, d)
     }
 
     #[inline(always)]
-    fn run_portable(&self, x: ArrayView2<f64>) -> Option<Segments> {
-        let x = x.as_standard_layout();
-        let xs = x.as_slice().expect("standard layout");
-        let (t, d, states) = (x.nrows(), x.ncols(), self.states);
+    fn forward_portable(&self, xs: &[f64], d: usize) -> (Vec<f64>, Vec<usize>) {
+        let (t, states) = (xs.len() / d, self.states);
         let lens = &self.frames.lens;
         let cells = self.rows.last().map_or(0, |r| r.offset + lens[r.template]);
         let inf = f64::INFINITY;
         let (mut cost, mut next) = (vec![inf; cells], vec![inf; cells]);
-        let (mut start, mut next_start) = (vec![0.0; cells], vec![0.0; cells]);
         let mut dist = vec![0.0; self.frames.columns[0].len()];
-        // Per sample and chain state: the best chain ending there (cost, row, start).
         let mut end_cost = vec![inf; t * states];
         let mut end_row = vec![usize::MAX; t * states];
-        let mut end_start = vec![0usize; t * states];
         let mut alive = vec![false; self.rows.len()];
         for k in 0..t {
             self.frames.distances(&xs[k * d..(k + 1) * d], &mut dist);
@@ -469,25 +465,36 @@ impl Chain {
                 }
                 let (o, len) = (row.offset, lens[row.template]);
                 let dj = &dist[self.frames.offset[row.template]..][..len];
-                relax(
-                    &cost[o..o + len],
-                    &start[o..o + len],
-                    &mut next[o..o + len],
-                    &mut next_start[o..o + len],
-                    dj,
-                    entry,
-                    k as f64,
-                );
+                relax(&cost[o..o + len], &mut next[o..o + len], dj, entry);
                 let last = next[o + len - 1];
                 let e = k * states + row.to;
                 if last < end_cost[e] {
                     end_cost[e] = last;
                     end_row[e] = r;
-                    end_start[e] = next_start[o + len - 1] as usize;
                 }
             }
             std::mem::swap(&mut cost, &mut next);
-            std::mem::swap(&mut start, &mut next_start);
+        }
+        (end_cost, end_row)
+    }
+
+    /// The best chain over `x`: (template, start, stop, cost) per segment, or `None` if no
+    /// chain reaches the end.
+    fn run(&self, x: ArrayView2<f64>) -> Option<Segments> {
+        let x = x.as_standard_layout();
+        let xs = x.as_slice().expect("standard layout");
+        let (t, d, states) = (x.nrows(), x.ncols(), self.states);
+        let (end_cost, end_row) = self.forward(xs, d);
+        let inf = f64::INFINITY;
+        // floor[a * states + f]: the least cost of a chain in state f ending before sample a
+        // (0 for the empty chain): a lower bound of `before(a')` for every a' <= a.
+        let mut floor = vec![inf; (t + 1) * states];
+        floor[0] = 0.0;
+        for a in 1..=t {
+            for f in 0..states {
+                floor[a * states + f] =
+                    floor[(a - 1) * states + f].min(end_cost[(a - 1) * states + f]);
+            }
         }
         // Back-track from the accepting state at the last sample.
         let mut segs = Vec::new();
@@ -498,20 +505,92 @@ impl Chain {
             if r == usize::MAX {
                 return None;
             }
-            let a = end_start[e];
-            let before = if a == 0 {
-                0.0
-            } else {
-                end_cost[(a - 1) * states + self.rows[r].from]
+            let from = self.rows[r].from;
+            let before = |a: usize| match a {
+                0 if from == 0 => 0.0,
+                0 => inf,
+                _ => end_cost[(a - 1) * states + from],
             };
-            segs.push((self.rows[r].template, a, k, end_cost[e] - before));
-            state = self.rows[r].from;
+            let lower = |a: usize| floor[a * states + from];
+            let a = self.start_of(
+                xs,
+                d,
+                self.rows[r].template,
+                k - 1,
+                end_cost[e],
+                &before,
+                &lower,
+            );
+            segs.push((self.rows[r].template, a, k, end_cost[e] - before(a)));
+            state = from;
             k = a;
         }
         (state == 0).then(|| {
             segs.reverse();
             segs
         })
+    }
+
+    /// Where the segment of template `j` that ends at sample `last` started: the `a` that
+    /// minimises `before(a) + cost of warping j onto a..=last`, by the step pattern run
+    /// backwards from `last` (`before(a)` is the best chain ending at `a - 1`). The forward
+    /// pass knows the optimum, `target`: the first start (going back) that reaches it, to
+    /// rounding, is taken. Otherwise costs are non-negative, so the search stops once the
+    /// cheapest frame plus `lower(a)` (a lower bound of `before` at and below `a`) costs
+    /// more than the best start found.
+    #[allow(clippy::too_many_arguments)]
+    fn start_of(
+        &self,
+        xs: &[f64],
+        d: usize,
+        j: usize,
+        last: usize,
+        target: f64,
+        before: &dyn Fn(usize) -> f64,
+        lower: &dyn Fn(usize) -> f64,
+    ) -> usize {
+        // Forward and backward sums of the same terms differ by rounding only.
+        let reached = target + 1e-12 * target.abs() + f64::MIN_POSITIVE;
+        let (o, len) = (self.frames.offset[j], self.frames.lens[j]);
+        let inf = f64::INFINITY;
+        let (mut rev, mut nxt) = (vec![inf; len + 2], vec![inf; len + 2]);
+        let mut dist = vec![0.0; len];
+        let (mut best, mut start) = (inf, last);
+        for a in (0..=last).rev() {
+            let xa = &xs[a * d..(a + 1) * d];
+            for (m, dm) in dist.iter_mut().enumerate() {
+                *dm = xa
+                    .iter()
+                    .zip(&self.frames.columns)
+                    .map(|(&xc, col)| (xc - col[o + m]) * (xc - col[o + m]))
+                    .sum();
+            }
+            for m in 0..len {
+                let come = if a == last {
+                    if m == len - 1 {
+                        0.0
+                    } else {
+                        inf
+                    }
+                } else {
+                    rev[m].min(rev[m + 1]).min(rev[m + 2])
+                };
+                nxt[m] = come + dist[m];
+            }
+            std::mem::swap(&mut rev, &mut nxt);
+            let total = rev[0] + before(a);
+            if total <= reached {
+                return a;
+            }
+            if total <= best {
+                (best, start) = (total, a);
+            }
+            let cheapest = rev[..len].iter().fold(inf, |m, &c| m.min(c));
+            if a > 0 && cheapest + lower(a) >= best {
+                break;
+            }
+        }
+        start
     }
 }
 
@@ -520,9 +599,7 @@ fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> f64 {
     if ys.is_empty() || x.nrows() == 0 {
         return f64::INFINITY;
     }
-    Chain::single(ys)
-        .run(x)
-        .map_or(f64::INFINITY, |segs| segs[0].3)
+    Chain::single(ys).cost(x)
 }
 
 #[cfg(test)]
@@ -653,15 +730,14 @@ mod tests {
             .map(|&(a, b)| demo.slice(ndarray::s![a..b, ..]).to_owned())
             .collect();
         let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+        let xs = demo.as_slice().unwrap();
         for occ in [Occurrence::Once, Occurrence::Repeat] {
             let chain = Chain::of(occ, &views, &[0, 1, 2, 0], 3);
-            let fast = chain.run(demo.view()).unwrap();
-            let portable = chain.run_portable(demo.view()).unwrap();
-            assert_eq!(fast.len(), portable.len());
-            for (f, p) in fast.iter().zip(&portable) {
-                assert_eq!((f.0, f.1, f.2), (p.0, p.1, p.2));
-                assert_eq!(f.3.to_bits(), p.3.to_bits());
-            }
+            let (fast, fast_rows) = chain.forward(xs, 3);
+            let (portable, portable_rows) = chain.forward_portable(xs, 3);
+            assert_eq!(fast_rows, portable_rows);
+            let bits = |v: &[f64]| v.iter().map(|c| c.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&portable));
         }
     }
 

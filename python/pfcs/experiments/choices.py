@@ -42,6 +42,9 @@ METHODS: Dict[str, Tuple[Tuple[str, ...], str, str, str]] = {
     "pfcs: warp once, position + gripper_closed": (("position", "gripper_closed"), "raw", "warp", "once"),
     "pfcs: warp once, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once"),
     "pfcs: warp repeat, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "repeat"),
+    "pfcs: warp once, position + joints": (("position", "joint_positions"), "raw", "warp", "once"),
+    "pfcs: warp once, position + joints + gripper_log": (("position", "joint_positions", "gripper_log"), "raw", "warp", "once"),
+    "pfcs: warp once, gripper_log": (("gripper_log",), "raw", "warp", "once"),
 }
 #: The methods `run` uses by default (the full list takes a few minutes).
 DEFAULT_METHODS = (
