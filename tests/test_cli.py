@@ -180,3 +180,23 @@ def test_segment_defaults_to_warp_and_takes_several_demonstrations_per_name(tmp_
     assert all(0 <= s["confidence"] <= 1 for s in result["segments"])
     assert cli.main(argv[:-2] + ["--metric", "warp", "--mode", "gaps"]) == 2  # a paper mode for warp
     assert "once, repeat" in capsys.readouterr().err
+
+
+@pytest.mark.requires_shared
+def test_segment_fetch_h5_defaults_to_position_and_gripper_log(shared_dir, tmp_path, capsys):
+    pytest.importorskip("h5py")
+    from pfcs import evaluate, io
+
+    h5 = shared_dir / "data" / "table-setting" / "h5"
+    ts = io.load_table_setting(shared_dir / "data" / "table-setting")
+    task = "fetch_recorded_demo_1730997119"
+    out = tmp_path / "r.json"
+    argv = ["segment", str(h5 / f"{task}.h5"), "--out", str(out)]
+    for c in ts.classes:
+        argv += ["-s", f"{c}={h5 / (ts.representatives[c] + '.h5')}"]
+    assert cli.main(argv) == 0
+    text = capsys.readouterr().out
+    assert "channels position,gripper_log (the default" in text and "metric warp, mode once" in text
+    labels = np.array(json.loads(out.read_text())["labels"])
+    report = evaluate.accuracy(labels, ts.ground_truth[task].labels(ts.classes), ts.classes)
+    assert report.overall > 0.95  # the paper's best on these representatives: 91.80

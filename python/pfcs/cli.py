@@ -83,12 +83,35 @@ def _channels_arg(text: str) -> List[str]:
     return names
 
 
+#: What `pfcs segment` uses for Fetch .h5 inputs without --channels (metric warp).
+RECOMMENDED_CHANNELS = ("position", "gripper_log")
+
+
+def _has_gripper(path: str) -> bool:
+    """Whether an .h5 file has the gripper data set (else position only is the default)."""
+    try:
+        import h5py
+
+        with h5py.File(path, "r") as h:
+            return "gripper_info/gripper_position" in h
+    except (ImportError, OSError):
+        return False
+
+
 def _channel_inputs(args: argparse.Namespace, paths: Sequence[str]):
-    """--channels: a loader of multi-channel .h5 inputs and a combiner, or None without the option."""
+    """--channels: a loader of multi-channel .h5 inputs and a combiner, or None for plain
+    arrays. Without the option, Fetch .h5 inputs segmented by warp use the recommended
+    channels, position + gripper_log (recorded by such a robot anyway; docs/beyond.md)."""
+    from . import io
+
     channels = getattr(args, "channels", None)
     if channels is None:
-        return None
-    from . import io
+        all_h5 = all(Path(p).suffix.lower() in io._HDF5_SUFFIXES for p in paths)
+        if not (all_h5 and getattr(args, "metric", None) in (None, "warp") and getattr(args, "columns", None) is None
+                and all(_has_gripper(p) for p in paths)):
+            return None
+        channels = RECOMMENDED_CHANNELS
+        print(f"channels {','.join(channels)} (the default for Fetch .h5 recordings; choose others with --channels)")
     from .channels import Demonstration, column_slices, combine
 
     io._channel_list(channels)  # unknown names fail before any file is read
