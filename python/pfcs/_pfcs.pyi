@@ -9,6 +9,7 @@ __version__: str
 METRICS: list[str]
 MODES: list[str]
 METHODS: list[str]
+OCCURRENCES: list[str]
 
 def similarity(
     demo: npt.NDArray[np.float64],
@@ -39,3 +40,11 @@ def labels(
     mode: str,
     method: str,
 ) -> npt.NDArray[np.int64]: ...
+def warp(
+    demo: npt.NDArray[np.float64],
+    templates: list[npt.NDArray[np.float64]],
+    classes: list[int],
+    names: Optional[list[str]],
+    occurrence: str,
+    stride: int,
+) -> list[tuple[int, int, int, int, float, float]]: ...

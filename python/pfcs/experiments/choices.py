@@ -33,6 +33,7 @@ from .table_setting import SAVGOL, TASK
 METHODS: Dict[str, Tuple[Tuple[str, ...], str, str, str]] = {
     "paper: savgol301 COS gaps": (("position",), "savgol", "cos", "gaps"),
     "paper: savgol301 COS fill": (("position",), "savgol", "cos", "fill"),
+    "paper: gcv COS gaps": (("position",), "gcv", "cos", "gaps"),
     "paper: raw SSE gaps": (("position",), "raw", "sse", "gaps"),
     "paper: raw COS gaps": (("position",), "raw", "cos", "gaps"),
     "paper: raw CCS gaps": (("position",), "raw", "ccs", "gaps"),
@@ -89,8 +90,8 @@ def _inputs(data: io.TableSetting, channels: Tuple[str, ...], prep: str):
     else:
         demo = data.channels(TASK, channels)
         subs = {s: data.channels(s, channels) for s in data.subtasks}
-    if prep == "savgol":
-        smooth = lambda a: preprocess.savgol(a, **SAVGOL)  # noqa: E731
+    if prep in ("savgol", "gcv"):
+        smooth = (lambda a: preprocess.savgol(a, **SAVGOL)) if prep == "savgol" else preprocess.gcv
         if isinstance(demo, np.ndarray):
             demo, subs = smooth(demo), {s: smooth(y) for s, y in subs.items()}
         else:
