@@ -107,7 +107,9 @@ def _channel_inputs(args: argparse.Namespace, paths: Sequence[str]):
     channels = getattr(args, "channels", None)
     if channels is None:
         all_h5 = all(Path(p).suffix.lower() in io._HDF5_SUFFIXES for p in paths)
-        if not (all_h5 and getattr(args, "metric", None) in (None, "warp") and getattr(args, "columns", None) is None
+        metric = getattr(args, "metric", None)
+        warp = metric == "warp" or (metric is None and getattr(args, "mode", None) not in MODES)
+        if not (all_h5 and warp and getattr(args, "columns", None) is None
                 and all(_has_gripper(p) for p in paths)):
             return None
         channels = RECOMMENDED_CHANNELS
