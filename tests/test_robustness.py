@@ -322,6 +322,8 @@ API_CASES = [
     Case("shape", "warp: dimension mismatch", lambda: warp(X, {"a": SUBS["a"], "b": SUBS["a"][:, :2]}), ValueError, ["'b'", "dimensions"]),
     Case("shape", "warp: empty list of demonstrations", lambda: warp(X, {"a": []}), ValueError, ["'a'", "empty list"]),
     Case("value", "warp: NaN in a sub-task", lambda: warp(X, {"a": np.where(np.arange(len(SUBS["a"]))[:, None] == 3, np.nan, SUBS["a"])}), ValueError, ["'a'", "nan", "row 3"]),
+    Case("value", "warp: values whose squares overflow", lambda: warp(X * 1e160, {k: v * 1e160 for k, v in SUBS.items()}), ValueError, ["overflow", "rescale"]),
+    Case("value", "warp: 1e100 is fine", lambda: warp(X * 1e100, {k: v * 1e100 for k, v in SUBS.items()}), "ok", check=lambda r: r.labels.shape == (len(X),)),
     Case("value", "warp: inf in the demonstration", lambda: warp(np.where(np.arange(len(X))[:, None] == 7, np.inf, X)), ValueError, ["demonstration", "inf", "row 7"]),
     Case("option", "metric an int", lambda: seg(metric=3), ValueError, ["unknown metric", "3", "ccs"]),
     Case("option", "mode bytes", lambda: seg(mode=b"fill"), ValueError, ["unknown mode", "fill", "gaps"]),

@@ -248,6 +248,18 @@ fn check(
     }
     crate::segment::finite(demo, Input::Demo)?;
     check_subtask_values(templates)?;
+    // Every chain cost is at most (samples) x d x (2 max|value|)^2: it must stay finite.
+    let largest = std::iter::once(demo)
+        .chain(templates.iter().copied())
+        .map(|a| a.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+        .fold(0.0f64, f64::max);
+    let samples = (t + templates.iter().map(|y| y.nrows()).sum::<usize>()) as f64;
+    if !(samples * d as f64 * (2.0 * largest).powi(2)).is_finite() {
+        return Err(Error::ShapeMismatch(format!(
+            "values up to {largest:e} overflow the warping cost (a sum of squared distances in \
+             float64); rescale the data, e.g. to metres"
+        )));
+    }
     Ok(n_classes)
 }
 
