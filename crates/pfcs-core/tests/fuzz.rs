@@ -7,8 +7,8 @@
 
 use ndarray::{s, Array2, ArrayView1, ArrayView2, ShapeBuilder};
 use pfcs_core::{
-    fill, gaps, score_matrix, segments, similarity, validate, Method, Metric, Mode, Segmenter,
-    UNLABELLED,
+    fill, gaps, score_matrix, segments, similarity, validate, Method, Metric, Mode, Occurrence,
+    Segmenter, Warper, UNLABELLED,
 };
 use proptest::prelude::*;
 
@@ -236,6 +236,35 @@ proptest! {
                     if let Ok(c) = similarity(x, *y, metric, method) {
                         prop_assert_eq!(c.len(), x.nrows() - len + 1);
                         prop_assert!(c.iter().all(|v| v.is_finite()));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn warper_never_panics_and_ok_tiles_the_demonstration(
+        (demo, subs) in problem(),
+        classes in prop::collection::vec(0usize..3, 0..6),
+        stride in 0usize..4,
+    ) {
+        let x = demo.view();
+        let ys: Vec<ArrayView2<f64>> = subs.iter().map(Matrix::view).collect();
+        for occurrence in [Occurrence::Once, Occurrence::Repeat] {
+            let w = Warper { occurrence, stride };
+            // One class per template (sometimes with a gap in the numbering: an Err).
+            let cls: Vec<usize> = (0..ys.len()).map(|i| classes.get(i).copied().unwrap_or(i % 3)).collect();
+            match w.segment(x, &ys, &cls) {
+                Err(e) => prop_assert!(!e.to_string().is_empty()),
+                Ok(segs) => {
+                    prop_assert_eq!(segs[0].start, 0);
+                    prop_assert_eq!(segs.last().unwrap().stop, x.nrows());
+                    for (a, b) in segs.iter().zip(&segs[1..]) {
+                        prop_assert_eq!(a.stop, b.start);
+                    }
+                    for seg in &segs {
+                        prop_assert!(seg.stop > seg.start && seg.cost.is_finite() && seg.cost >= 0.0);
+                        prop_assert!((0.0..=1.0).contains(&seg.confidence()));
                     }
                 }
             }
