@@ -72,7 +72,7 @@ def test_writers(data, tmp_path):
     rows = res.to_records()
     with res.to_csv(tmp_path / "t.csv").open() as f:
         back = list(csv.DictReader(f))
-    assert len(back) == len(rows) and list(back[0]) == ["demo", "segment", "label", "name", "start", "stop", "samples", "score"]
+    assert len(back) == len(rows) and list(back[0]) == ["demo", "segment", "label", "name", "start", "stop", "samples", "score", "confidence"]
     for a, b in zip(rows, back):
         assert b["demo"] == a["demo"] and int(b["start"]) == a["start"]
         assert (b["score"] == "" and math.isnan(a["score"])) or float(b["score"]) == a["score"]

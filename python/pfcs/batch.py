@@ -29,7 +29,7 @@ __all__ = ["segment_many", "BatchResult", "expand_demos", "SEGMENT_COLUMNS", "SU
 PathLike = Union[str, "os.PathLike[str]"]
 
 #: Columns of :meth:`BatchResult.to_records` (one row per segment).
-SEGMENT_COLUMNS = ("demo", "segment", "label", "name", "start", "stop", "samples", "score")
+SEGMENT_COLUMNS = ("demo", "segment", "label", "name", "start", "stop", "samples", "score", "confidence")
 #: Fixed columns of :meth:`BatchResult.summary_records`; ``segments:<name>`` columns follow.
 SUMMARY_COLUMNS = ("demo", "samples", "dims", "segments", "unlabelled", "seconds", "error")
 
@@ -166,7 +166,8 @@ def _run_one(
     seg = segment(X, subtasks, metric=metric, mode=mode, method=method)
     seconds = time.perf_counter() - start
     rows = [
-        (s.label, s.name, int(s.start), int(s.stop), float(s.score)) for s in seg.segments
+        (s.label, s.name, int(s.start), int(s.stop), float(s.score), float(c))
+        for s, c in zip(seg.segments, seg.confidence)
     ]
     return {
         "name": name,
@@ -293,13 +294,15 @@ class BatchResult:
         """One dict per (demonstration, segment), keys :data:`SEGMENT_COLUMNS`.
 
         ``label`` -1 / ``name`` None / ``score`` NaN mark an unlabelled run (gaps mode);
-        ``stop`` is exclusive; ``segment`` counts the runs of a demonstration from 0.
+        ``stop`` is exclusive; ``segment`` counts the runs of a demonstration from 0;
+        ``confidence`` is :attr:`pfcs.Segmentation.confidence` (NaN for the paper's metrics).
         """
         out = []
         for r in self._results:
-            for i, (label, name, start, stop, score) in enumerate(r["rows"]):
+            for i, (label, name, start, stop, score, conf) in enumerate(r["rows"]):
                 out.append({"demo": r["name"], "segment": i, "label": label, "name": name,
-                            "start": start, "stop": stop, "samples": stop - start, "score": score})
+                            "start": start, "stop": stop, "samples": stop - start, "score": score,
+                            "confidence": conf})
         return out
 
     def summary_records(self) -> List[Dict[str, Any]]:

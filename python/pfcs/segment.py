@@ -354,7 +354,7 @@ def _warp(x, ys, owner, names, messages, mode, method, stride) -> Segmentation:
     segments, confidence = [], []
     for cls, _tpl, start, stop, cost, runner_up in rows:
         labels[start:stop] = cls
-        segments.append(Segment(cls, names[cls], start, stop, -cost))
+        segments.append(Segment(cls, names[cls], start, stop, 0.0 - cost))  # not -0.0
         confidence.append(1.0 if math.isinf(runner_up) else (0.0 if runner_up <= 0 else max(0.0, 1.0 - cost / runner_up)))
     return Segmentation(labels, (), names, tuple(segments), "warp", mode, method, tuple(owner), tuple(confidence))
 
