@@ -36,29 +36,45 @@ TARGET = dict(T=10**6, d=3, M=5, t=2000)
 # The real task.
 TABLE_TASK = "fetch_recorded_demo_1730997119"
 
-# pfcs's Auto cost model (crates/pfcs-core/src/correlate.rs), replicated to decide which
-# direct runs are affordable and which FFT block size pfcs uses (for the FFT-work bound).
-DIRECT_NS, FFT_NS, CMUL_NS, POST_NS = 0.12, 0.45, 0.9, 1.5
+# pfcs's Auto cost model (crates/pfcs-core/src/correlate.rs: `fft_block`, `direct_cost`),
+# replicated to decide which direct runs are affordable, what Auto picks, and which FFT block
+# size pfcs uses (for the FFT-work bound). All M sub-tasks have t samples here.
+DIRECT_NS, DIRECT_OUT_NS, FFT_NS, CALL_NS, CMUL_NS, POST_NS = 0.28, 12.0, 0.45, 300.0, 0.9, 1.5
+SMOOTH_MIN = 1024
 
 
 def direct_cost_s(T, t, d, M, metric="sse"):
     v, u = (T - 1, t - 1) if metric == "cos" else (T, t)
-    return M * (v - u + 1) * u * d * DIRECT_NS * 1e-9
+    return M * (v - u + 1) * (DIRECT_OUT_NS + u * d * DIRECT_NS) * 1e-9
+
+
+def _block_sizes(hi):
+    """The sizes 2^a 3^b (a >= 3, b <= 2) up to hi, ascending (pfcs's `block_sizes`)."""
+    return sorted(f << a for f in (1, 3, 9) for a in range(3, 60) if (f << a) <= hi)
+
+
+def _fft_block_cost(T, t, d, M, metric="sse"):
+    v, u = (T - 1, t - 1) if metric == "cos" else (T, t)
+    outputs, best = v - u + 1, (0, math.inf)
+    pow2 = max(16, 1 << (2 * u - 1).bit_length())
+    smooth = max(u + u // 8 + 1, SMOOTH_MIN)
+    hi = max(pow2, 1 << (v + u - 1).bit_length())
+    for n in _block_sizes(hi):
+        if not ((n & (n - 1) == 0 and n >= pow2) or n >= smooth):
+            continue
+        blocks = -(-outputs // (n - u + 1))
+        fft = FFT_NS * n * math.log2(n) + CALL_NS
+        per = (d + M) * fft + M * d * (n / 2 + 1) * CMUL_NS + (M + d) * n * POST_NS
+        cost = blocks * per + M * d * fft
+        if cost < best[1]:
+            best = (n, cost)
+    return best
 
 
 def fft_block(T, t, d, M, metric="sse"):
     v, u = (T - 1, t - 1) if metric == "cos" else (T, t)
-    outputs, best = v - u + 1, (0, math.inf)
-    n = max(16, 1 << (2 * u - 1).bit_length())
-    last = max(n, 1 << v.bit_length())
-    while n <= last:
-        step = n - u + 1
-        blocks = -(-outputs // step)
-        per = (d + M) * FFT_NS * n * math.log2(n) + M * d * (n / 2 + 1) * CMUL_NS + M * n * POST_NS
-        if blocks * per < best[1]:
-            best = (n, blocks * per)
-        n *= 2
-    return best[0], -(-outputs // (best[0] - u + 1))
+    n = _fft_block_cost(T, t, d, M, metric)[0]
+    return n, -(-(v - u + 1) // (n - u + 1))
 
 
 # ---------------------------------------------------------------------------------------
@@ -562,7 +578,8 @@ def plan(full):
     for T in Ts:
         cfg = dict(T=T, d=3, M=5, t=2000, seed=T % 9973)
         extra = ["pfcs-fft"] if (full or T <= 10**6) else []
-        if direct_cost_s(T, 2000, 3, 5) <= (4.0 if full else 0.5):
+        # Budgets in predicted seconds (pfcs's direct model, ≈ 1.3x the measured time).
+        if direct_cost_s(T, 2000, 3, 5) <= (9.0 if full else 1.0):
             extra.append("pfcs-direct")
         base = ["scipy-oa"] if (full or T <= 10**6) else []
         if full or T <= 10**5:
@@ -602,7 +619,7 @@ def plan(full):
     for T in autoT:
         for d, M in autodM:
             for t in autot:
-                if direct_cost_s(T, t, d, M) > (3.0 if full else 0.5):
+                if direct_cost_s(T, t, d, M) > (7.0 if full else 1.2):
                     continue
                 jobs.append((dict(type="timing", group="auto", metrics=["sse", "cos"] if full else ["sse"],
                                   repeats=R, impls=["pfcs-auto", "pfcs-direct", "pfcs-fft"],
@@ -896,10 +913,7 @@ def report(recs, tg):
 
 
 def _fft_cost_s(T, t, d, M, metric):
-    v, u = (T - 1, t - 1) if metric == "cos" else (T, t)
-    n, blocks = fft_block(T, t, d, M, metric)
-    per = (d + M) * FFT_NS * n * math.log2(n) + M * d * (n / 2 + 1) * CMUL_NS + M * n * POST_NS
-    return blocks * per * 1e-9
+    return _fft_block_cost(T, t, d, M, metric)[1] * 1e-9
 
 
 def plot(recs, path):

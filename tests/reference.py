@@ -279,17 +279,24 @@ def ref_gaps(Q, lengths) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 # decision margins (how far each argmax decision is from flipping)
 # --------------------------------------------------------------------------------------
-def ref_margin_fill(Q) -> np.ndarray:
+def ref_margin_fill(Q, templates=None) -> np.ndarray:
     """Per row, best value minus the best value of any other column (``inf`` if none).
 
-    A column that is an exact (bitwise) duplicate of the winning column is not a rival:
-    identical templates give identical columns, and that tie is broken deterministically
-    (lowest index), so it is not a rounding ambiguity.
+    The column of an identical template is not a rival: identical templates give identical
+    columns, and that tie is broken deterministically (lowest index), so it is not a
+    rounding ambiguity. With ``templates`` given, "identical" means the templates are
+    equal; without, that the columns are equal bit for bit. A column that equals the
+    winner only by coincidence (e.g. one window, exact integer sums) is a rival with
+    margin 0, decided by rounding.
     """
     Q = np.asarray(Q, dtype=np.float64)
     T, M = Q.shape
     Z = ref_fill(Q)
-    duplicate = [[np.array_equal(Q[:, a], Q[:, b]) for b in range(M)] for a in range(M)]
+    if templates is None:
+        duplicate = [[np.array_equal(Q[:, a], Q[:, b]) for b in range(M)] for a in range(M)]
+    else:
+        ys = [np.asarray(y, dtype=np.float64) for y in templates]
+        duplicate = [[ys[a].shape == ys[b].shape and np.array_equal(ys[a], ys[b]) for b in range(M)] for a in range(M)]
     out = np.full(T, np.inf)
     for k in range(T):
         b = Z[k]
@@ -300,7 +307,7 @@ def ref_margin_fill(Q) -> np.ndarray:
     return out
 
 
-def ref_margin_gaps(Q, lengths, curves) -> np.ndarray:
+def ref_margin_gaps(Q, lengths, curves, templates=None) -> np.ndarray:
     """Margins of every decision Algorithm 1 takes (two per iteration: column, row).
 
     Column decision: global maximum minus the largest column maximum of any other live
@@ -313,9 +320,14 @@ def ref_margin_gaps(Q, lengths, curves) -> np.ndarray:
     """
     Q = np.array(Q, dtype=np.float64, copy=True)
     T, M = Q.shape
-    # Duplicates are judged on the original columns: columns that merely coincide once rows
-    # are retired come from different templates and may round differently.
-    duplicate = [[np.array_equal(Q[:, a], Q[:, b]) for b in range(M)] for a in range(M)]
+    # Duplicates are judged on the templates where given, else on the original columns:
+    # columns that merely coincide once rows are retired come from different templates and
+    # may round differently.
+    if templates is None:
+        duplicate = [[np.array_equal(Q[:, a], Q[:, b]) for b in range(M)] for a in range(M)]
+    else:
+        ys = [np.asarray(y, dtype=np.float64) for y in templates]
+        duplicate = [[ys[a].shape == ys[b].shape and np.array_equal(ys[a], ys[b]) for b in range(M)] for a in range(M)]
     Z = np.full(T, -1, dtype=np.int64)
     margins = []
     while Q.max() > -np.inf:

@@ -218,6 +218,7 @@ class Ref:
     Q: np.ndarray
     tolQ: np.ndarray
     thresh: float  # decision margin below which a label is rounding-dependent
+    templates: list = field(default_factory=list)
 
     @classmethod
     def of(cls, X, Ys, metric):
@@ -226,7 +227,7 @@ class Ref:
         tols = [ref_tolerance(X, Y, metric, ref_terms_abs(X, Y, metric)) for Y in Ys]
         Q = ref_scores_from_curves(curves, T)
         tolQ = ref_scores_from_curves(tols, T)  # max tolerance over the covering windows
-        return cls(curves, tols, Q, tolQ, MARGIN_FACTOR * float(tolQ.max()))
+        return cls(curves, tols, Q, tolQ, MARGIN_FACTOR * float(tolQ.max()), list(Ys))
 
 
 def describe_diff(got, want, tol):
@@ -246,7 +247,7 @@ def assert_curve(got, want, tol, what=""):
 
 def check_labels_fill(labels, ref):
     want = ref_fill(ref.Q)
-    margin = ref_margin_fill(ref.Q)
+    margin = ref_margin_fill(ref.Q, ref.templates)
     sure = margin > ref.thresh
     if not sure.all():
         event("fill: some rows within rounding (skipped)")
@@ -260,7 +261,7 @@ def check_labels_fill(labels, ref):
 
 def check_labels_gaps(labels, ref, lengths):
     want = ref_gaps(ref.Q, lengths)
-    margins = ref_margin_gaps(ref.Q, lengths, ref.curves)
+    margins = ref_margin_gaps(ref.Q, lengths, ref.curves, ref.templates)
     if margins.size and margins.min() <= ref.thresh:
         event("gaps: a decision within rounding (skipped)")
         return

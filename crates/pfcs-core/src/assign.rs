@@ -7,8 +7,9 @@ use std::str::FromStr;
 use ndarray::{Array1, ArrayView2, Axis};
 use rayon::prelude::*;
 
+use crate::correlate::in_pool;
 use crate::error::{Error, Result};
-use crate::score::{check_curves, covering_max};
+use crate::score::{check_curves, CoveringMax};
 
 /// The label of a sample no sub-task was assigned to.
 pub const UNLABELLED: i64 = -1;
@@ -186,23 +187,65 @@ pub(crate) fn fill_rows(
     first: usize,
     mut out: ndarray::ArrayViewMut1<i64>,
 ) {
-    out.axis_chunks_iter_mut(Axis(0), ROWS)
-        .into_par_iter()
-        .enumerate()
-        .for_each(|(c, mut out)| {
-            let start = first + c * ROWS;
-            let mut best = Array1::from_elem(out.len(), f64::NEG_INFINITY);
-            let mut col = Array1::zeros(out.len());
-            for (i, (curve, &width)) in curves.iter().zip(widths).enumerate() {
-                covering_max(curve, width, start, col.view_mut());
-                for ((z, b), &v) in out.iter_mut().zip(best.iter_mut()).zip(col.iter()) {
-                    if v > *b || *z == UNLABELLED {
-                        *b = v;
-                        *z = i as i64;
+    // Chunks at least as long as the widest window keep the covering maximum O(chunk).
+    let rows = ROWS.max(widths.iter().copied().max().unwrap_or(1));
+    in_pool(|| {
+        out.axis_chunks_iter_mut(Axis(0), rows)
+            .into_par_iter()
+            .enumerate()
+            .for_each_init(
+                || (CoveringMax::default(), Vec::new()),
+                |(m, best), (c, mut out)| {
+                    let start = first + c * rows;
+                    for (i, (curve, &width)) in curves.iter().zip(widths).enumerate() {
+                        let col = m.run(curve, width, start, out.len());
+                        if i == 0 {
+                            // Every sample is covered by some window, so sub-task 0 always
+                            // has a finite score and starts the running best.
+                            best.clear();
+                            best.extend_from_slice(col);
+                            out.fill(0);
+                            continue;
+                        }
+                        match out.as_slice_mut() {
+                            Some(z) => merge_best(z, best, col, i as i64),
+                            None => {
+                                let mut z = out.to_vec();
+                                merge_best(&mut z, best, col, i as i64);
+                                out.assign(&Array1::from(z));
+                            }
+                        }
                     }
-                }
-            }
-        });
+                },
+            );
+    })
+}
+
+/// Where `col` beats `best` strictly, takes its value and `label` (branch-free; compiled
+/// for AVX2 too, where it has a blend instruction: the same result on every CPU).
+#[inline(never)]
+fn merge_best(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { merge_best_avx2(z, best, col, label) };
+    }
+    merge_best_portable(z, best, col, label)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn merge_best_avx2(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
+    merge_best_portable(z, best, col, label)
+}
+
+#[inline(always)]
+fn merge_best_portable(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
+    for ((z, b), &v) in z.iter_mut().zip(best.iter_mut()).zip(col) {
+        let better = v > *b;
+        *b = if better { v } else { *b };
+        *z = if better { label } else { *z };
+    }
 }
 
 /// [`gaps`] of `score_matrix(curves, demo_len)`, without storing `Q`.
@@ -211,6 +254,11 @@ pub(crate) fn fill_rows(
 /// the best one, and the first free sample it covers (`next_free`), ties to the earliest.
 pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
     check_curves(curves, demo_len)?;
+    Ok(in_pool(|| gaps_labels(curves, demo_len)))
+}
+
+/// [`gaps_curves`] of checked curves.
+fn gaps_labels(curves: &[&[f64]], demo_len: usize) -> Array1<i64> {
     let t = demo_len;
     let m = curves.len();
     let width: Vec<usize> = curves.iter().map(|c| t - c.len() + 1).collect();
@@ -247,7 +295,7 @@ pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
             best[c] = b;
         }
     }
-    Ok(Array1::from(z))
+    Array1::from(z)
 }
 
 /// The best value of a window covering a free sample, with the first free sample such a
@@ -378,6 +426,18 @@ mod tests {
                 "{curves:?}"
             );
         }
+    }
+
+    #[test]
+    fn fill_with_windows_wider_than_a_chunk() {
+        let t = 3 * ROWS + 77;
+        let curves: Vec<Vec<f64>> = [t - 2 * ROWS, 5, t - 10]
+            .iter()
+            .map(|&len| (0..len).map(|n| ((n * 7919 + len) % 1013) as f64).collect())
+            .collect();
+        let views: Vec<&[f64]> = curves.iter().map(|c| c.as_slice()).collect();
+        let q = crate::score_matrix(&views, t).unwrap();
+        assert_eq!(fill_curves(&views, t).unwrap(), fill(q.view()));
     }
 
     #[test]

@@ -70,9 +70,12 @@ impl FromStr for Method {
 // T = 2e4..2e5, d = 1..7, t = 2..128 (`python benches/harness.py --quick` checks it): one
 // multiply-add of the direct sum and the fixed cost of one direct output; one `n log2 n`
 // unit of a real FFT and the fixed cost of one transform call; one complex multiply-add in
-// the spectrum; one output sample of the FFT path's post-processing.
+// the spectrum; one sample of a block's own work (filling, energy, post-processing). The
+// direct per-output constant was raised from 4 to 12 after the FFT path's block work got
+// cheaper (issue 4: measured by the harness's `auto` group, the FFT path is now at least
+// as fast down to t = 2 at T = 1e4..1e5; direct still wins on tiny inputs).
 const DIRECT_NS: f64 = 0.28;
-const DIRECT_OUT_NS: f64 = 4.0;
+const DIRECT_OUT_NS: f64 = 12.0;
 const FFT_NS: f64 = 0.45;
 const CALL_NS: f64 = 300.0;
 const CMUL_NS: f64 = 0.9;
@@ -85,8 +88,20 @@ pub(crate) fn curves(
     ys: &[ArrayView2<f64>],
     method: Method,
 ) -> Vec<Vec<f64>> {
-    let c = Correlator::new(metric, x, ys, method);
-    c.compute(0..c.longest())
+    in_pool(|| {
+        let c = Correlator::new(metric, x, ys, method);
+        c.compute(0..c.longest())
+    })
+}
+
+/// Runs `f` on a rayon worker thread (directly if this is one).
+///
+/// A parallel loop started from outside the pool hands its work to a worker and sleeps
+/// until it is done: a wake-up and a sleep, tens of microseconds on a busy machine, paid
+/// once per loop. Inside `f` the loops start on a worker and pay nothing, so a small input
+/// with a dozen loops costs one hand-off instead of a dozen.
+pub(crate) fn in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| f())
 }
 
 /// One call's correlation set-up, so that curves can be computed piece by piece (the
@@ -104,7 +119,8 @@ pub(crate) struct Correlator<'a> {
 struct FftSetup {
     shift: Shift,
     subs: Vec<Correlated>,
-    spectra: Vec<Vec<Complex<f64>>>,
+    /// Per sub-task `d` conjugated spectra of `n / 2 + 1` bins, one after the other.
+    spectra: Vec<Complex<f64>>,
     kernel: BlockKernel,
     step: usize,
 }
@@ -127,7 +143,7 @@ impl<'a> Correlator<'a> {
             Method::Auto => fft_block(v_len, &u_lens, d).1 < direct_cost(v_len, &u_lens, d),
             m => m == Method::Fft,
         };
-        let fft = use_fft.then(|| FftSetup::new(metric, x, ys));
+        let fft = use_fft.then(|| in_pool(|| FftSetup::new(metric, x, ys)));
         Correlator {
             metric,
             x,
@@ -151,10 +167,10 @@ impl<'a> Correlator<'a> {
     /// Every curve at offsets `range` (each clipped to its own length; `range.start` a
     /// multiple of [`Correlator::unit`]).
     pub(crate) fn compute(&self, range: std::ops::Range<usize>) -> Vec<Vec<f64>> {
-        match &self.fft {
+        in_pool(|| match &self.fft {
             Some(f) => f.compute(self.metric, self.x, &self.lens, range),
             None => direct_curves(self.metric, self.x, self.ys, range),
-        }
+        })
     }
 }
 
@@ -167,30 +183,51 @@ pub(crate) fn direct_cost(v_len: usize, u_lens: &[usize], d: usize) -> f64 {
 }
 
 /// The FFT block size with the least predicted time, and that time in nanoseconds.
+///
+/// Candidates are the powers of two from twice the longest sub-task (the first engine's
+/// sizes) and, from [`SMOOTH_MIN`] up, every size `2^a·3^b` (`b <= 2`) that leaves a few
+/// outputs per block: rustfft is as fast per `n log n` on those, and a block that fits the
+/// sub-tasks closely saves up to a third of the work (table-setting: 6144 instead of 8192).
 pub(crate) fn fft_block(v_len: usize, u_lens: &[usize], d: usize) -> (usize, f64) {
     let t_max = u_lens.iter().copied().max().unwrap_or(1);
     let t_min = u_lens.iter().copied().min().unwrap_or(1);
     let outputs = v_len - t_min + 1;
     let m = u_lens.len() as f64;
     let mut best = (0, f64::INFINITY);
-    // Powers of two from the smallest that fits a sub-task up to one block for everything.
-    let mut n = (2 * t_max).next_power_of_two().max(16);
-    let last = (v_len + 1).next_power_of_two().max(n);
-    while n <= last {
+    // Up to one block for everything.
+    let pow2 = (2 * t_max).next_power_of_two().max(16);
+    let smooth = (t_max + t_max / 8 + 1).max(SMOOTH_MIN);
+    let hi = (v_len + t_max).next_power_of_two().max(pow2);
+    let allowed = |n: &usize| (n.is_power_of_two() && *n >= pow2) || *n >= smooth;
+    for n in block_sizes(hi).filter(allowed) {
         let step = n - t_max + 1;
         let blocks = outputs.div_ceil(step) as f64;
         let nf = n as f64;
         let per_block = (d as f64 + m) * (FFT_NS * nf * nf.log2() + CALL_NS)
             + m * d as f64 * (nf / 2.0 + 1.0) * CMUL_NS
-            + m * nf * POST_NS;
+            + (m + d as f64) * nf * POST_NS;
         // Plus the sub-tasks' own spectra, once per call.
-        let cost = blocks * per_block + m * d as f64 * FFT_NS * nf * nf.log2();
+        let cost = blocks * per_block + m * d as f64 * (FFT_NS * nf * nf.log2() + CALL_NS);
         if cost < best.1 {
             best = (n, cost);
         }
-        n *= 2;
     }
     best
+}
+
+/// Below this many samples a block's size saves little, and the powers of two are kept
+/// (so small inputs have the first engine's rounding).
+const SMOOTH_MIN: usize = 1024;
+
+/// The sizes `2^a·3^b` (`a >= 3`, `b <= 2`) up to `hi`, ascending.
+fn block_sizes(hi: usize) -> impl Iterator<Item = usize> {
+    let mut sizes: Vec<usize> = [1usize, 3, 9]
+        .iter()
+        .flat_map(|&f| (3..usize::BITS - 4).map(move |a| f << a))
+        .filter(|&n| n <= hi)
+        .collect();
+    sizes.sort_unstable();
+    sizes.into_iter()
 }
 
 /// The definition: every offset in `range`, every term. Only the rows those windows touch
@@ -289,28 +326,24 @@ impl FftSetup {
         let (n, _) = fft_block(v_len, &u_lens, d);
         let h = n / 2 + 1;
         let (r2c, c2r) = plans(n);
-        // Conjugated spectra of every sub-task and dimension: correlation is conj(U)·V.
-        let spectra: Vec<Vec<Complex<f64>>> = subs
-            .par_iter()
-            .map(|s| {
-                let mut out = vec![Complex::default(); d * h];
-                let mut buf = vec![0.0; n];
-                let mut scratch = r2c.make_scratch_vec();
-                for j in 0..d {
-                    buf.iter_mut().for_each(|b| *b = 0.0);
-                    buf.iter_mut().zip(s.u.column(j)).for_each(|(b, &v)| *b = v);
-                    let dst = &mut out[j * h..(j + 1) * h];
-                    let _ = r2c.process_with_scratch(&mut buf, dst, &mut scratch);
-                    dst.iter_mut().for_each(|c| *c = c.conj());
-                }
-                out
-            })
-            .collect();
+        let kernel = BlockKernel { r2c, c2r, n, d };
+        // Conjugated spectra of every sub-task and dimension (correlation is conj(U)·V),
+        // `d` runs of `h` per sub-task; one task per (sub-task, dimension).
+        let mut spectra = vec![Complex::default(); subs.len() * d * h];
+        let tasks = spectra.par_chunks_mut(h).enumerate();
+        kernel.for_each_with_scratch(tasks, |scr, (c, dst)| {
+            let col = subs[c / d].u.column(c % d);
+            let buf = &mut scr.cols[..n];
+            buf.iter_mut().zip(col).for_each(|(b, &v)| *b = v);
+            buf[col.len()..].fill(0.0);
+            let _ = kernel.r2c.process_with_scratch(buf, dst, &mut scr.fwd);
+            dst.iter_mut().for_each(|c| *c = c.conj());
+        });
         FftSetup {
             shift,
             subs,
             spectra,
-            kernel: BlockKernel { r2c, c2r, n, d },
+            kernel,
             step: n - t_max + 1,
         }
     }
@@ -325,6 +358,7 @@ impl FftSetup {
         range: std::ops::Range<usize>,
     ) -> Vec<Vec<f64>> {
         let (n, d, step) = (self.kernel.n, self.kernel.d, self.step);
+        let h = n / 2 + 1;
         let v_len = metric.transformed_len(x.nrows());
         let first_block = range.start / step;
         let origin = first_block * step;
@@ -356,48 +390,71 @@ impl FftSetup {
         }
         let needs_energy = self.subs.iter().any(|s| s.energy);
         let kernel = &self.kernel;
-        work.into_par_iter()
+        let blocks = work
+            .into_par_iter()
             .enumerate()
-            .filter(|(_, w)| !w.is_empty())
-            .for_each_init(
-                || kernel.scratch(),
-                |scr, (b, outputs)| {
-                    let start = origin + b * step;
-                    let len = n.min(v_len - start);
-                    scr.cols.iter_mut().for_each(|v| *v = 0.0);
-                    metric.fill_columns(x, &self.shift, start, len, &mut scr.cols, n);
-                    kernel.forward(scr);
-                    if needs_energy {
-                        // Compensated prefix sums of ‖v_k‖² over the block, shared by every
-                        // sub-task: a window's energy is (hi[b] - hi[a]) + (lo[b] - lo[a]).
-                        let mut sum = NeumaierSum::default();
-                        for k in 0..n {
-                            let e: f64 = (0..d).map(|j| scr.cols[j * n + k].powi(2)).sum();
-                            sum.add(e);
-                            scr.energy_hi[k + 1] = sum.sum;
-                            scr.energy_lo[k + 1] = sum.comp;
-                        }
-                    }
-                    for (i, skip, out) in outputs {
-                        let sub = &self.subs[i];
-                        kernel.correlate(scr, &self.spectra[i]);
-                        let scale = sub.scale / n as f64;
-                        if sub.energy {
-                            let t = sub.u.nrows();
-                            let (hi, lo) = (&scr.energy_hi, &scr.energy_lo);
-                            for (q, o) in (skip..).zip(out.iter_mut()) {
-                                let w = (hi[q + t] - hi[q]) + (lo[q + t] - lo[q]);
-                                *o = (scale * scr.real[q] + sub.offset - w) * sub.unscale;
-                            }
-                        } else {
-                            for (o, &r) in out.iter_mut().zip(&scr.real[skip..]) {
-                                *o = (scale * r + sub.offset) * sub.unscale;
-                            }
-                        }
-                    }
-                },
-            );
+            .filter(|(_, w)| !w.is_empty());
+        kernel.for_each_with_scratch(blocks, |scr, (b, outputs)| {
+            let start = origin + b * step;
+            let len = n.min(v_len - start);
+            metric.fill_columns(x, &self.shift, start, len, &mut scr.cols, n);
+            if len < n {
+                for col in scr.cols.chunks_exact_mut(n) {
+                    col[len..].fill(0.0);
+                }
+            }
+            if needs_energy {
+                scr.energy(len);
+            }
+            kernel.forward(scr);
+            for (i, skip, out) in outputs {
+                kernel.correlate(scr, &self.spectra[i * d * h..(i + 1) * d * h]);
+                self.subs[i].finish(scr, n, skip, out);
+            }
+        });
         curves
+    }
+}
+
+impl Correlated {
+    /// The curve from the block's correlation in `s.real`, at block offsets `skip ..`
+    /// (compiled for AVX2 too, like [`spectral_sum`]: the same numbers on every CPU).
+    #[inline(never)]
+    fn finish(&self, s: &Scratch, n: usize, skip: usize, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.finish_avx2(s, n, skip, out) };
+        }
+        self.finish_portable(s, n, skip, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn finish_avx2(&self, s: &Scratch, n: usize, skip: usize, out: &mut [f64]) {
+        self.finish_portable(s, n, skip, out)
+    }
+
+    #[inline(always)]
+    fn finish_portable(&self, s: &Scratch, n: usize, skip: usize, out: &mut [f64]) {
+        let (scale, offset, unscale) = (self.scale / n as f64, self.offset, self.unscale);
+        let len = out.len();
+        let real = &s.real[skip..skip + len];
+        if self.energy {
+            let t = self.u.nrows();
+            let (hi, lo) = (&s.energy_hi, &s.energy_lo);
+            let (hi_a, hi_b) = (&hi[skip..skip + len], &hi[skip + t..skip + t + len]);
+            let (lo_a, lo_b) = (&lo[skip..skip + len], &lo[skip + t..skip + t + len]);
+            let windows = hi_a.iter().zip(hi_b).zip(lo_a.iter().zip(lo_b));
+            for ((o, &r), ((&ha, &hb), (&la, &lb))) in out.iter_mut().zip(real).zip(windows) {
+                let w = (hb - ha) + (lb - la);
+                *o = (scale * r + offset - w) * unscale;
+            }
+        } else {
+            for (o, &r) in out.iter_mut().zip(real) {
+                *o = (scale * r + offset) * unscale;
+            }
+        }
     }
 }
 
@@ -423,10 +480,12 @@ struct BlockKernel {
     d: usize,
 }
 
-/// One worker's buffers, reused from block to block.
+/// One worker's buffers, reused from block to block and from call to call.
 struct Scratch {
+    n: usize,
+    d: usize,
+    /// The block's `d` columns, transformed in place (realfft uses its input as scratch).
     cols: Vec<f64>,
-    input: Vec<f64>,
     spec: Vec<Complex<f64>>,
     acc: Vec<Complex<f64>>,
     real: Vec<f64>,
@@ -436,12 +495,50 @@ struct Scratch {
     inv: Vec<Complex<f64>>,
 }
 
+/// Scratch larger than this is made per rayon job and dropped, not kept in a thread for the
+/// next call (small calls are the ones that would spend their time faulting in fresh
+/// pages; large ones amortise it, and should not leave it behind).
+const KEEP_SCRATCH_BYTES: usize = 16 << 20;
+
+thread_local! {
+    /// The buffers of the last FFT block size this thread worked on.
+    static SCRATCH: std::cell::Cell<Option<Scratch>> = const { std::cell::Cell::new(None) };
+}
+
+impl Scratch {
+    /// Compensated prefix sums of `‖v_k‖²` over the block's first `len` samples (constant
+    /// after), shared by every sub-task: a window's energy is `(hi[b] - hi[a]) + (lo[b] -
+    /// lo[a])`.
+    #[inline(never)]
+    fn energy(&mut self, len: usize) {
+        let (n, d) = (self.n, self.d);
+        // Per-sample energies first (dimensions in order 0..d), into `real`, which is free.
+        let e = &mut self.real[..len];
+        e.iter_mut()
+            .zip(&self.cols[..len])
+            .for_each(|(e, &v)| *e = v * v);
+        for j in 1..d {
+            let col = &self.cols[j * n..j * n + len];
+            e.iter_mut().zip(col).for_each(|(e, &v)| *e += v * v);
+        }
+        let mut sum = NeumaierSum::default();
+        for (k, &e) in self.real[..len].iter().enumerate() {
+            sum.add(e);
+            self.energy_hi[k + 1] = sum.sum;
+            self.energy_lo[k + 1] = sum.comp;
+        }
+        self.energy_hi[len + 1..].fill(sum.sum);
+        self.energy_lo[len + 1..].fill(sum.comp);
+    }
+}
+
 impl BlockKernel {
     fn scratch(&self) -> Scratch {
         let h = self.n / 2 + 1;
         Scratch {
+            n: self.n,
+            d: self.d,
             cols: vec![0.0; self.d * self.n],
-            input: vec![0.0; self.n],
             spec: vec![Complex::default(); self.d * h],
             acc: vec![Complex::default(); h],
             real: vec![0.0; self.n],
@@ -452,17 +549,46 @@ impl BlockKernel {
         }
     }
 
-    /// Spectra of the block's columns.
+    /// Runs `body` on every item in parallel with a worker's scratch: the one this thread
+    /// keeps between calls (see [`SCRATCH`]) when it is small enough to keep, else one made
+    /// per rayon job.
+    fn for_each_with_scratch<I, F>(&self, items: I, body: F)
+    where
+        I: ParallelIterator,
+        F: Fn(&mut Scratch, I::Item) + Sync + Send,
+    {
+        let h = self.n / 2 + 1;
+        let fwd_inv = self.r2c.get_scratch_len() + self.c2r.get_scratch_len();
+        let bytes = 8 * (self.d * self.n + 3 * (self.n + 1)) + 16 * ((self.d + 1) * h + fwd_inv);
+        if bytes <= KEEP_SCRATCH_BYTES {
+            items.for_each(|item| self.with_scratch(|s| body(s, item)));
+        } else {
+            items.for_each_init(|| self.scratch(), |s, item| body(s, item));
+        }
+    }
+
+    /// Runs `f` with this thread's kept scratch for this kernel's size (made if needed).
+    fn with_scratch<R>(&self, f: impl FnOnce(&mut Scratch) -> R) -> R {
+        let kept = SCRATCH.with(|c| c.take());
+        let mut s = match kept {
+            Some(s) if s.n == self.n && s.d == self.d => s,
+            _ => self.scratch(),
+        };
+        let r = f(&mut s);
+        SCRATCH.with(|c| c.set(Some(s)));
+        r
+    }
+
+    /// Spectra of the block's columns (the columns are overwritten).
     #[inline(never)]
     fn forward(&self, s: &mut Scratch) {
-        let (n, h) = (self.n, self.n / 2 + 1);
-        for j in 0..self.d {
-            s.input.copy_from_slice(&s.cols[j * n..(j + 1) * n]);
-            let _ = self.r2c.process_with_scratch(
-                &mut s.input,
-                &mut s.spec[j * h..(j + 1) * h],
-                &mut s.fwd,
-            );
+        let h = self.n / 2 + 1;
+        for (col, spec) in s
+            .cols
+            .chunks_exact_mut(self.n)
+            .zip(s.spec.chunks_exact_mut(h))
+        {
+            let _ = self.r2c.process_with_scratch(col, spec, &mut s.fwd);
         }
     }
 
@@ -471,54 +597,95 @@ impl BlockKernel {
     #[inline(never)]
     fn correlate(&self, s: &mut Scratch, conj_spectrum: &[Complex<f64>]) {
         let h = self.n / 2 + 1;
-        let (v, u) = (&s.spec, conj_spectrum);
-        // One pass over the frequencies, dimensions summed in order 0..d (the rounding of
-        // a loop over dimensions outside).
-        match self.d {
-            1 => {
-                for ((a, &p), &q) in s.acc.iter_mut().zip(v).zip(u) {
-                    *a = p * q;
-                }
-            }
-            2 => {
-                let (v1, u1) = (&v[h..2 * h], &u[h..2 * h]);
-                for ((((a, &p0), &q0), &p1), &q1) in s.acc.iter_mut().zip(v).zip(u).zip(v1).zip(u1)
-                {
-                    *a = p0 * q0 + p1 * q1;
-                }
-            }
-            3 => {
-                let (v1, u1, v2, u2) = (
-                    &v[h..2 * h],
-                    &u[h..2 * h],
-                    &v[2 * h..3 * h],
-                    &u[2 * h..3 * h],
-                );
-                let pairs = v
-                    .iter()
-                    .zip(u)
-                    .zip(v1.iter().zip(u1))
-                    .zip(v2.iter().zip(u2));
-                for (a, (((&p0, &q0), (&p1, &q1)), (&p2, &q2))) in s.acc.iter_mut().zip(pairs) {
-                    *a = p0 * q0 + p1 * q1 + p2 * q2;
-                }
-            }
-            _ => {
-                s.acc.iter_mut().for_each(|c| *c = Complex::default());
-                for j in 0..self.d {
-                    let (vj, uj) = (&v[j * h..(j + 1) * h], &u[j * h..(j + 1) * h]);
-                    for ((a, &p), &q) in s.acc.iter_mut().zip(vj).zip(uj) {
-                        *a += p * q;
-                    }
-                }
-            }
-        }
+        spectral_sum(&mut s.acc, &s.spec, conj_spectrum, self.d, h);
         // A real signal's spectrum is real at DC and Nyquist; clear the rounding there.
         s.acc[0].im = 0.0;
         s.acc[h - 1].im = 0.0;
         let _ = self
             .c2r
             .process_with_scratch(&mut s.acc, &mut s.real, &mut s.inv);
+    }
+}
+
+/// `acc = Σ_j v_j · u_j` over the `d` runs of `h` bins of `v` and `u`.
+///
+/// On x86-64 with AVX2 the same code is compiled a second time for wider vectors; the
+/// operations and their order are the same (Rust never contracts to FMA), so the numbers
+/// are identical on every CPU.
+fn spectral_sum(
+    acc: &mut [Complex<f64>],
+    v: &[Complex<f64>],
+    u: &[Complex<f64>],
+    d: usize,
+    h: usize,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { spectral_sum_avx2(acc, v, u, d, h) };
+    }
+    spectral_sum_portable(acc, v, u, d, h)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn spectral_sum_avx2(
+    acc: &mut [Complex<f64>],
+    v: &[Complex<f64>],
+    u: &[Complex<f64>],
+    d: usize,
+    h: usize,
+) {
+    spectral_sum_portable(acc, v, u, d, h)
+}
+
+#[inline(always)]
+fn spectral_sum_portable(
+    acc: &mut [Complex<f64>],
+    v: &[Complex<f64>],
+    u: &[Complex<f64>],
+    d: usize,
+    h: usize,
+) {
+    // One pass over the frequencies, dimensions summed in order 0..d (the rounding of
+    // a loop over dimensions outside).
+    match d {
+        1 => {
+            for ((a, &p), &q) in acc.iter_mut().zip(v).zip(u) {
+                *a = p * q;
+            }
+        }
+        2 => {
+            let (v1, u1) = (&v[h..2 * h], &u[h..2 * h]);
+            for ((((a, &p0), &q0), &p1), &q1) in acc.iter_mut().zip(v).zip(u).zip(v1).zip(u1) {
+                *a = p0 * q0 + p1 * q1;
+            }
+        }
+        3 => {
+            let (v1, u1, v2, u2) = (
+                &v[h..2 * h],
+                &u[h..2 * h],
+                &v[2 * h..3 * h],
+                &u[2 * h..3 * h],
+            );
+            let pairs = v
+                .iter()
+                .zip(u)
+                .zip(v1.iter().zip(u1))
+                .zip(v2.iter().zip(u2));
+            for (a, (((&p0, &q0), (&p1, &q1)), (&p2, &q2))) in acc.iter_mut().zip(pairs) {
+                *a = p0 * q0 + p1 * q1 + p2 * q2;
+            }
+        }
+        _ => {
+            acc.iter_mut().for_each(|c| *c = Complex::default());
+            for j in 0..d {
+                let (vj, uj) = (&v[j * h..(j + 1) * h], &u[j * h..(j + 1) * h]);
+                for ((a, &p), &q) in acc.iter_mut().zip(vj).zip(uj) {
+                    *a += p * q;
+                }
+            }
+        }
     }
 }
 
@@ -588,6 +755,38 @@ mod tests {
             let want = [1.0, 0.0, 0.0];
             for (a, b) in c[0].iter().zip(want) {
                 assert!((a - b).abs() < 1e-12, "{m}: {:?}", c[0]);
+            }
+        }
+    }
+
+    #[test]
+    fn scratch_too_large_to_keep_gives_the_same_numbers() {
+        // d = 96: a worker's scratch exceeds KEEP_SCRATCH_BYTES, so it is made per job.
+        let (t_len, d, t_sub) = (30_000, 96, 9000);
+        let x = Array2::from_shape_vec((t_len, d), lcg(3, t_len * d)).unwrap();
+        let y = x
+            .slice(ndarray::s![5000..5000 + t_sub, ..])
+            .mapv(|v| v + 1e-3);
+        let ys = [y.view()];
+        for metric in Metric::ALL {
+            let fft = Correlator::new(metric, x.view(), &ys, Method::Fft);
+            let kernel = &fft.fft.as_ref().unwrap().kernel;
+            assert!(8 * kernel.d * kernel.n > KEEP_SCRATCH_BYTES);
+            let direct = Correlator::new(metric, x.view(), &ys, Method::Direct);
+            let (a, b) = (fft.compute(0..fft.longest()), direct.compute(0..40));
+            for (p, q) in a[0].iter().zip(&b[0]) {
+                assert!(
+                    (p - q).abs() <= 1e-9 * (t_sub * d) as f64,
+                    "{metric}: {p} vs {q}"
+                );
+            }
+            let tail = fft.longest() - 40..fft.longest();
+            let c = direct.compute(tail.clone());
+            for (p, q) in a[0][tail].iter().zip(&c[0]) {
+                assert!(
+                    (p - q).abs() <= 1e-9 * (t_sub * d) as f64,
+                    "{metric}: {p} vs {q}"
+                );
             }
         }
     }

@@ -179,20 +179,32 @@ fn pow2_gain(largest: f64) -> f64 {
 /// Per column the sum of `a / len`, and the largest `|a|`.
 ///
 /// Rows are taken in fixed chunks summed in order, so the result is the same for any
-/// number of threads.
+/// number of threads. Row-major chunks are read row by row, every column's sum running
+/// side by side (the same additions in the same order as column by column).
 fn column_stats(a: ArrayView2<f64>) -> (Vec<f64>, f64) {
     let d = a.ncols();
     let inv = 1.0 / a.nrows().max(1) as f64;
     let parts: Vec<(Vec<f64>, f64)> = a
         .axis_chunks_iter(Axis(0), 1 << 15)
         .into_par_iter()
-        .map(|chunk| {
-            let (mut sum, mut big) = (vec![0.0; d], vec![0.0f64; d]);
-            for (j, col) in chunk.columns().into_iter().enumerate() {
-                sum[j] = col.iter().fold(0.0, |s, v| s + v * inv);
-                big[j] = col.iter().fold(0.0, |b, v| b.max(v.abs()));
+        .map(|chunk| match chunk.as_slice() {
+            Some(flat) if d <= 8 => {
+                let mut sum = [0.0f64; 8];
+                for row in flat.chunks_exact(d) {
+                    for (s, v) in sum.iter_mut().zip(row) {
+                        *s += v * inv;
+                    }
+                }
+                (sum[..d].to_vec(), max_abs(flat))
             }
-            (sum, big.into_iter().fold(0.0, f64::max))
+            _ => {
+                let (mut sum, mut big) = (vec![0.0; d], 0.0f64);
+                for (j, col) in chunk.columns().into_iter().enumerate() {
+                    sum[j] = col.iter().fold(0.0, |s, v| s + v * inv);
+                    big = col.iter().fold(big, |b, v| b.max(v.abs()));
+                }
+                (sum, big)
+            }
         })
         .collect();
     let mut sum = vec![0.0; d];
@@ -202,6 +214,20 @@ fn column_stats(a: ArrayView2<f64>) -> (Vec<f64>, f64) {
         big = big.max(b);
     }
     (sum, big)
+}
+
+/// The largest `|v|` (0 for none), in eight independent lanes; for finite values.
+fn max_abs(values: &[f64]) -> f64 {
+    let mut lanes = [0.0f64; 8];
+    let chunks = values.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (l, v) in lanes.iter_mut().zip(c) {
+            let a = v.abs();
+            *l = if a > *l { a } else { *l };
+        }
+    }
+    tail.iter().chain(&lanes).fold(0.0, |b, v| b.max(v.abs()))
 }
 
 impl Metric {
@@ -286,6 +312,18 @@ impl Metric {
     ) {
         let d = x.ncols();
         match self {
+            Metric::Ccs | Metric::Sse if x.is_standard_layout() => {
+                // Rows are contiguous: read them in order, writing the d columns.
+                let rows = x.slice(ndarray::s![start..start + len, ..]);
+                let flat = rows.as_slice().unwrap_or(&[]);
+                let g = shift.gain;
+                let (c, cols) = (&shift.centre[..], &mut cols[..]);
+                for (k, row) in flat.chunks_exact(d).enumerate() {
+                    for (j, (&v, &c)) in row.iter().zip(c).enumerate() {
+                        cols[j * stride + k] = (v - c) * g;
+                    }
+                }
+            }
             Metric::Ccs | Metric::Sse => {
                 for j in 0..d {
                     let col = x.column(j);
@@ -295,6 +333,10 @@ impl Metric {
                         *o = (col[start + k] - c) * g;
                     }
                 }
+            }
+            Metric::Cos if x.is_standard_layout() => {
+                let rows = x.slice(ndarray::s![start..start + len + 1, ..]);
+                tangent_columns(rows.as_slice().unwrap_or(&[]), d, len, cols, stride);
             }
             Metric::Cos => {
                 let mut a = vec![0.0; d];
@@ -312,6 +354,131 @@ impl Metric {
                         cols[j * stride + k] = t[j];
                     }
                     std::mem::swap(&mut a, &mut b);
+                }
+            }
+        }
+    }
+}
+
+/// [`unit_tangent`] of consecutive rows of `flat` (row-major, `d` columns, `len + 1`
+/// rows), written column by column into `cols` (stride `stride`).
+///
+/// The same operations as [`unit_tangent`], in the same order, so the same numbers, but
+/// for a run of samples at once, so that the divisions and square roots vectorise.
+/// Compiled for AVX2 too (the same operations, so the same numbers on every CPU).
+fn tangent_columns(flat: &[f64], d: usize, len: usize, cols: &mut [f64], stride: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { tangent_columns_avx2(flat, d, len, cols, stride) };
+    }
+    tangent_columns_portable(flat, d, len, cols, stride)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn tangent_columns_avx2(
+    flat: &[f64],
+    d: usize,
+    len: usize,
+    cols: &mut [f64],
+    stride: usize,
+) {
+    tangent_columns_portable(flat, d, len, cols, stride)
+}
+
+#[inline(always)]
+fn tangent_columns_portable(flat: &[f64], d: usize, len: usize, cols: &mut [f64], stride: usize) {
+    const RUN: usize = 32;
+    // Fixed-length runs in local arrays: loops the compiler turns into vector code.
+    let mut t = vec![[0.0f64; RUN]; d];
+    for base in (0..len).step_by(RUN) {
+        let cnt = RUN.min(len - base);
+        let mut big = [0.0f64; RUN];
+        for (j, tj) in t.iter_mut().enumerate() {
+            let (now, next) = (&flat[base * d + j..], &flat[(base + 1) * d + j..]);
+            for (k, o) in tj.iter_mut().enumerate().take(cnt) {
+                *o = next[k * d] - now[k * d];
+            }
+            tj[cnt..].fill(0.0);
+            for (b, o) in big.iter_mut().zip(tj.iter()) {
+                let a = o.abs();
+                *b = if a > *b { a } else { *b };
+            }
+        }
+        // Zero steps stay zero (scaled by 1, then masked).
+        let mut scale = [1.0f64; RUN];
+        for (s, &b) in scale.iter_mut().zip(&big) {
+            *s = if b == 0.0 { 1.0 } else { b };
+        }
+        let mut norm2 = [0.0f64; RUN];
+        for tj in t.iter_mut() {
+            for ((o, &s), n) in tj.iter_mut().zip(&scale).zip(norm2.iter_mut()) {
+                *o /= s;
+                *n += *o * *o;
+            }
+        }
+        let mut inv = [0.0f64; RUN];
+        for (i, &n) in inv.iter_mut().zip(&norm2) {
+            *i = 1.0 / n.sqrt();
+        }
+        for (j, tj) in t.iter().enumerate() {
+            let col = &mut cols[j * stride + base..j * stride + base + cnt];
+            for (((c, &o), &i), &b) in col.iter_mut().zip(tj).zip(&inv).zip(&big) {
+                *c = if b == 0.0 { 0.0 } else { o * i };
+            }
+        }
+        // A step that overflows takes unit_tangent's careful path.
+        for (k, &b) in big.iter().enumerate().take(cnt) {
+            if b.is_infinite() {
+                let mut tk = vec![0.0; d];
+                let at = (base + k) * d;
+                unit_tangent(&flat[at..at + d], &flat[at + d..at + 2 * d], &mut tk);
+                for (j, v) in tk.into_iter().enumerate() {
+                    cols[j * stride + base + k] = v;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tangent_columns_equal_unit_tangents_bit_for_bit() {
+        let mut s = 3u64;
+        for d in 1..6 {
+            let rows = 300;
+            let mut x = Array2::from_shape_fn((rows, d), |_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e3
+            });
+            let prev = x.row(9).to_owned();
+            x.row_mut(10).assign(&prev); // a zero step
+            x.row_mut(20).fill(f64::MAX); // steps that overflow
+            x.row_mut(21).fill(-f64::MAX);
+            x[[40, 0]] = 5e-324; // subnormal steps
+            x[[41, 0]] = 0.0;
+            let want = unit_tangents(x.view());
+            let (len, stride) = (rows - 1, rows + 3);
+            // The dispatched version (AVX2 where the CPU has it) and the portable one.
+            let fns: [fn(&[f64], usize, usize, &mut [f64], usize); 2] =
+                [tangent_columns, tangent_columns_portable];
+            for f in fns {
+                let mut cols = vec![7.0; d * stride];
+                f(x.as_slice().unwrap(), d, len, &mut cols, stride);
+                for k in 0..len {
+                    for j in 0..d {
+                        assert_eq!(
+                            cols[j * stride + k].to_bits(),
+                            want[[k, j]].to_bits(),
+                            "d={d} k={k} j={j}"
+                        );
+                    }
                 }
             }
         }

@@ -1,6 +1,6 @@
 //! The score matrix `Q`: per sample, the best window of each sub-task that covers it.
 
-use ndarray::{Array2, ArrayViewMut1, Axis};
+use ndarray::{Array2, Axis};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -11,7 +11,7 @@ const CHUNK: usize = 1 << 16;
 /// `Q[k, i] = max { curves[i][n] : n <= k <= n + t_i - 1 }`, a `T x M` matrix, where
 /// `t_i = T - curves[i].len() + 1` is the sub-task's length.
 ///
-/// A sliding-window maximum (monotonic deque), `O(T)` per sub-task; columns, and long
+/// A sliding-window maximum (van Herk / Gil-Werman), `O(T)` per sub-task; columns, and long
 /// columns in chunks, are filled in parallel. Maxima are exact, so the result does not
 /// depend on the number of threads.
 ///
@@ -36,16 +36,23 @@ pub fn score_rows(
         )));
     }
     let mut q = zeros(rows.len(), curves.len())?;
-    q.axis_iter_mut(Axis(1))
-        .into_par_iter()
-        .zip(curves.par_iter())
-        .for_each(|(mut col, curve)| {
-            let width = demo_len - curve.len() + 1;
-            col.axis_chunks_iter_mut(Axis(0), CHUNK)
-                .into_par_iter()
-                .enumerate()
-                .for_each(|(c, chunk)| covering_max(curve, width, rows.start + c * CHUNK, chunk));
-        });
+    crate::correlate::in_pool(|| {
+        q.axis_iter_mut(Axis(1))
+            .into_par_iter()
+            .zip(curves.par_iter())
+            .for_each(|(mut col, curve)| {
+                let width = demo_len - curve.len() + 1;
+                // Chunks at least as long as the window keep the work per chunk O(chunk).
+                let chunk = CHUNK.max(width);
+                col.axis_chunks_iter_mut(Axis(0), chunk)
+                    .into_par_iter()
+                    .enumerate()
+                    .for_each_init(CoveringMax::default, |m, (c, mut out)| {
+                        let v = m.run(curve, width, rows.start + c * chunk, out.len());
+                        out.iter_mut().zip(v).for_each(|(o, &v)| *o = v);
+                    });
+            });
+    });
     Ok(q)
 }
 
@@ -78,59 +85,131 @@ pub(crate) fn check_curves(curves: &[&[f64]], demo_len: usize) -> Result<()> {
     Ok(())
 }
 
-/// Fills `out[k - first]` with the maximum of `curve[n]` over the windows `n` of `width`
-/// samples that cover sample `k`.
+/// Blocks scanned side by side by [`CoveringMax`]: independent running maxima, so the
+/// processor overlaps them instead of waiting on one long dependency chain.
+const LANES: usize = 8;
+
+/// The covering maximum of one curve over a range of samples: `max curve[n]` over the
+/// windows `n` of `width` samples that cover each sample; buffers reused between calls.
 ///
-/// Van Herk / Gil-Werman: with `a[j] = curve[j - width + 1]` (−∞ outside the curve), the
-/// answer is `max a[k ..= k + width - 1]`, the larger of a suffix maximum of one block of
-/// `width` and a prefix maximum of the next. Branch-free, three passes, any data.
-pub(crate) fn covering_max(curve: &[f64], width: usize, first: usize, mut out: ArrayViewMut1<f64>) {
-    let len = out.len();
-    if len == 0 {
-        return;
+/// Van Herk / Gil-Werman: with `a[i] = curve[first + i - width + 1]` (−∞ outside the
+/// curve), the answer at `q` is `max a[q ..= q + width - 1]`, the larger of a suffix
+/// maximum of one block of `width` and a prefix maximum of the next. Branch-free, any data;
+/// the blocks are scanned [`LANES`] at a time.
+#[derive(Default)]
+pub(crate) struct CoveringMax {
+    a: Vec<f64>,
+    suffix: Vec<f64>,
+    prefix: Vec<f64>,
+}
+
+impl CoveringMax {
+    /// The covering maxima of samples `first .. first + len` (compiled for AVX2 too: the
+    /// same operations, so the same numbers on every CPU).
+    pub(crate) fn run(&mut self, curve: &[f64], width: usize, first: usize, len: usize) -> &[f64] {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.run_avx2(curve, width, first, len) };
+        }
+        self.run_portable(curve, width, first, len)
     }
-    let w = width;
-    let span = len + w - 1;
-    // a[first .. first + span], padded with -inf where it falls outside the curve.
-    let mut a = vec![f64::NEG_INFINITY; span];
-    let lo = first.saturating_sub(w - 1); // first curve offset inside the span
-    let skip = (w - 1).saturating_sub(first); // span positions before it
-    if lo < curve.len() {
-        let n = (curve.len() - lo).min(span - skip);
-        a[skip..skip + n].copy_from_slice(&curve[lo..lo + n]);
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2(&mut self, curve: &[f64], width: usize, first: usize, len: usize) -> &[f64] {
+        self.run_portable(curve, width, first, len)
     }
-    // Blocks of w over the global index j = first + i: the first whole one starts at head.
-    let head = (w - first % w) % w;
-    // Suffix maxima within blocks, backwards; then prefix maxima forwards, emitting each
-    // window as soon as its last block's prefix is known.
-    let mut suffix = vec![f64::NEG_INFINITY; span];
-    let mut stop = span;
-    while stop > 0 {
-        // The piece [start, stop) ends at a block end or at the span's end.
-        let start = if stop > head {
-            head + (stop - 1 - head) / w * w
+
+    #[inline(always)]
+    fn run_portable(&mut self, curve: &[f64], width: usize, first: usize, len: usize) -> &[f64] {
+        let w = width;
+        if len == 0 {
+            return &[];
+        }
+        // a[0 .. span], padded to whole blocks. Only a[0 .. span] is ever read for an
+        // output (a window never leaves the span), so inside the curve `a` is the curve
+        // itself; at its ends it is a copy with -inf outside the curve.
+        let span = len + w - 1;
+        let padded = span.div_ceil(w) * w;
+        let lo = first.saturating_sub(w - 1); // first curve offset inside the span
+        let skip = (w - 1).saturating_sub(first); // span positions before it
+        let a: &[f64] = if skip == 0 && lo + padded <= curve.len() {
+            &curve[lo..lo + padded]
         } else {
-            0
+            let a = &mut self.a;
+            a.clear();
+            a.resize(padded, f64::NEG_INFINITY);
+            if lo < curve.len() {
+                let n = (curve.len() - lo).min(span - skip);
+                a[skip..skip + n].copy_from_slice(&curve[lo..lo + n]);
+            }
+            a
         };
-        let mut run = f64::NEG_INFINITY;
-        for i in (start..stop).rev() {
-            run = run.max(a[i]);
-            suffix[i] = run;
+        self.suffix.resize(padded, 0.0);
+        self.prefix.resize(padded, 0.0);
+        let (suffix, prefix) = (&mut self.suffix[..], &mut self.prefix[..]);
+        // As many blocks side by side as there are, 8, then 4, 2 and 1 for the rest.
+        let mut group = 0;
+        while group < padded {
+            let blocks = (padded - group) / w;
+            let lanes = [LANES, 4, 2, 1]
+                .into_iter()
+                .find(|&l| l <= blocks)
+                .unwrap_or(1);
+            let end = group + blocks / lanes * lanes * w;
+            let (a, s, p) = (
+                &a[group..end],
+                &mut suffix[group..end],
+                &mut prefix[group..end],
+            );
+            match lanes {
+                LANES => scan_lanes::<LANES>(a, s, p, w),
+                4 => scan_lanes::<4>(a, s, p, w),
+                2 => scan_lanes::<2>(a, s, p, w),
+                _ => scan_lanes::<1>(a, s, p, w),
+            }
+            group = end;
         }
-        stop = start;
+        // Window q: the suffix of its first block and the prefix of its last (the same
+        // block when aligned: then either is the whole block). Written over `suffix`.
+        for (s, &p) in suffix[..len].iter_mut().zip(&prefix[w - 1..]) {
+            *s = if p > *s { p } else { *s };
+        }
+        &self.suffix[..len]
     }
-    let mut prefix = f64::NEG_INFINITY;
-    let mut next_block = head;
-    for i in 0..span {
-        if i == next_block {
-            prefix = f64::NEG_INFINITY;
-            next_block += w;
+}
+
+/// Suffix and prefix maxima within each block of `w` of `a`, `L` blocks side by side.
+/// `if v > r` rather than `f64::max`: the same result (a NaN never wins either way) in one
+/// instruction.
+#[inline(always)]
+fn scan_lanes<const L: usize>(a: &[f64], suffix: &mut [f64], prefix: &mut [f64], w: usize) {
+    for ((a, s), p) in a
+        .chunks_exact(L * w)
+        .zip(suffix.chunks_exact_mut(L * w))
+        .zip(prefix.chunks_exact_mut(L * w))
+    {
+        let la: [&[f64]; L] = std::array::from_fn(|l| &a[l * w..(l + 1) * w]);
+        let mut ls = s.chunks_exact_mut(w);
+        let ls: [&mut [f64]; L] = std::array::from_fn(|_| ls.next().unwrap_or_default());
+        let mut lp = p.chunks_exact_mut(w);
+        let lp: [&mut [f64]; L] = std::array::from_fn(|_| lp.next().unwrap_or_default());
+        let mut run = [f64::NEG_INFINITY; L];
+        for off in (0..w).rev() {
+            for l in 0..L {
+                let v = la[l][off];
+                run[l] = if v > run[l] { v } else { run[l] };
+                ls[l][off] = run[l];
+            }
         }
-        prefix = prefix.max(a[i]);
-        if i + 1 >= w {
-            // Window a[q ..= q + w - 1] with q = i + 1 - w: the suffix of its first block and
-            // the prefix of its last (the same block when aligned: then the prefix is all).
-            out[i + 1 - w] = suffix[i + 1 - w].max(prefix);
+        let mut run = [f64::NEG_INFINITY; L];
+        for off in 0..w {
+            for l in 0..L {
+                let v = la[l][off];
+                run[l] = if v > run[l] { v } else { run[l] };
+                lp[l][off] = run[l];
+            }
         }
     }
 }
@@ -177,15 +256,26 @@ mod tests {
         assert_eq!(q.column(0).to_vec(), want);
     }
 
+    #[test]
+    fn windows_wider_than_a_chunk() {
+        // Chunks grow to the window width; every chunk start is a different alignment.
+        let t = 2 * CHUNK + 4321;
+        for len in [1, 7, CHUNK / 3, t - CHUNK - 5] {
+            let curve: Vec<f64> = (0..len).map(|n| ((n * 7919) % 1013) as f64).collect();
+            let q = score_matrix(&[&curve], t).unwrap();
+            assert_eq!(q.column(0).to_vec(), naive_fast(&curve, t), "len={len}");
+            let rows = score_rows(&[&curve], t, 12345..t - 99).unwrap();
+            assert_eq!(
+                rows.column(0).to_vec(),
+                naive_fast(&curve, t)[12345..t - 99].to_vec()
+            );
+        }
+    }
+
     fn naive_fast(curve: &[f64], t: usize) -> Vec<f64> {
-        let mut out = vec![0.0; t];
-        covering_max(
-            curve,
-            t - curve.len() + 1,
-            0,
-            ArrayViewMut1::from(&mut out[..]),
-        );
-        out
+        CoveringMax::default()
+            .run(curve, t - curve.len() + 1, 0, t)
+            .to_vec()
     }
 
     #[test]
