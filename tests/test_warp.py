@@ -32,7 +32,8 @@ def cases(draw):
             t = draw(st.integers(1, 5))
             templates.append(offset + step * np.cumsum(rng.standard_normal((t, d)), axis=0))
             classes.append(c)
-    T = draw(st.integers(max(2, sum(math.ceil(len(y) / 2) for y in templates)), 13))
+    shortest = max(2, sum(math.ceil(len(y) / 2) for y in templates))  # what a chain needs at least
+    T = draw(st.integers(shortest, max(shortest, 13)))
     X = offset + step * np.cumsum(rng.standard_normal((T, d)), axis=0)
     if draw(st.booleans()):  # a constant stretch
         a = draw(st.integers(0, T - 1))
