@@ -204,8 +204,8 @@ def _template_names(names: tuple[str, ...], owner: list[int], named: bool) -> Op
     for i in owner:
         k = seen.get(i, 0)
         seen[i] = k + 1
-        out.append(names[i] if count[i] == 1 else f"{names[i]}' (demonstration {k})'")
-    return [n.replace("' (demonstration", " (demonstration").rstrip("'") if "(demonstration" in n else n for n in out]
+        out.append(names[i] if count[i] == 1 else f"{names[i]} (demonstration {k})")
+    return out
 
 
 def _channels_input(demo: Any) -> bool:
