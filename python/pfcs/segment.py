@@ -164,7 +164,7 @@ def _subtask_arrays(subtasks: Subtasks) -> tuple[tuple[str, ...], list[np.ndarra
         arrays: list[np.ndarray] = []
         owner: list[int] = []
         for i, (n, v) in enumerate(zip(names, subtasks.values())):
-            if isinstance(v, (list, tuple)) and v and not np.isscalar(v[0]) and np.ndim(v[0]) >= 1 and _is_array_list(v):
+            if _is_array_list(v):
                 for k, y in enumerate(v):
                     arrays.append(as_matrix(y, f"sub-task {n!r} (demonstration {k})"))
                     owner.append(i)
@@ -183,9 +183,11 @@ def _subtask_arrays(subtasks: Subtasks) -> tuple[tuple[str, ...], list[np.ndarra
     return tuple(str(i) for i in range(len(arrays))), arrays, list(range(len(arrays))), False
 
 
-def _is_array_list(v: Sequence) -> bool:
-    """A list of demonstrations (each 2-D, or 1-D of more than one number per row) rather than
-    one demonstration written as nested lists: its items have different lengths or are 2-D."""
+def _is_array_list(v: Any) -> bool:
+    """A list of demonstrations rather than one demonstration written as nested lists: a
+    non-empty list or tuple whose items are all 2-D, or all 1-D NumPy arrays."""
+    if not isinstance(v, (list, tuple)) or not v:
+        return False
     dims = [np.ndim(y) for y in v]
     if all(d == 2 for d in dims):
         return True
@@ -352,10 +354,10 @@ def _warp(x, ys, owner, names, messages, mode, method, stride) -> Segmentation:
     rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride))
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
-    for cls, _tpl, start, stop, cost, runner_up in rows:
+    for cls, _tpl, start, stop, cost, conf in rows:
         labels[start:stop] = cls
         segments.append(Segment(cls, names[cls], start, stop, 0.0 - cost))  # not -0.0
-        confidence.append(1.0 if math.isinf(runner_up) else (0.0 if runner_up <= 0 else max(0.0, 1.0 - cost / runner_up)))
+        confidence.append(conf)
     return Segmentation(labels, (), names, tuple(segments), "warp", mode, method, tuple(owner), tuple(confidence))
 
 

@@ -141,10 +141,10 @@ fn labels<'py>(
     Ok(z.into_pyarray(py))
 }
 
-/// One warped segment: (class, template, start, stop, cost, runner-up cost).
+/// One warped segment: (class, template, start, stop, cost, confidence).
 type WarpRow = (usize, usize, usize, usize, f64, f64);
 
-/// warp(demo, templates, classes, names, occurrence, stride) -> [(class, template, start, stop, cost, runner_up)]
+/// warp(demo, templates, classes, names, occurrence, stride) -> [(class, template, start, stop, cost, confidence)]
 ///
 /// One-stage dynamic time warping of class-labelled templates over the demonstration.
 #[pyfunction]
@@ -169,7 +169,7 @@ fn warp<'py>(
         .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     Ok(segs
         .into_iter()
-        .map(|s| (s.class, s.template, s.start, s.stop, s.cost, s.runner_up))
+        .map(|s| (s.class, s.template, s.start, s.stop, s.cost, s.confidence()))
         .collect())
 }
 
