@@ -236,10 +236,47 @@ fn merge_best(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
     merge_best_portable(z, best, col, label)
 }
 
+/// [`merge_best_portable`] four rows at a time, stored unconditionally: `best` by
+/// `_mm256_max_pd(v, b)`, which is `if v > b { v } else { b }` per lane, and the labels by
+/// a blend on the strict `v > b` (`_CMP_GT_OQ`: false for NaN, as the scalar `>`). Left to
+/// the compiler, the selects became masked stores (`vmaskmovpd`: the old value need not
+/// be written back), which on AMD Zen took four fifths of this loop's time. The blend is
+/// in `asm!` because LLVM turns a blend of a value loaded from the same address into that
+/// masked store again.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn merge_best_avx2(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
-    merge_best_portable(z, best, col, label)
+    use std::arch::x86_64::*;
+    let len = z.len().min(best.len()).min(col.len());
+    let quads = len - len % 4;
+    let (zp, bp, cp) = (z.as_mut_ptr(), best.as_mut_ptr(), col.as_ptr());
+    // SAFETY: i + 3 < quads <= len, within all three slices; the asm only reads and
+    // writes registers.
+    unsafe {
+        let lab = _mm256_castsi256_pd(_mm256_set1_epi64x(label));
+        for i in (0..quads).step_by(4) {
+            let (v, b) = (_mm256_loadu_pd(cp.add(i)), _mm256_loadu_pd(bp.add(i)));
+            let zi = _mm256_loadu_pd(zp.add(i) as *const f64);
+            let better = _mm256_cmp_pd::<_CMP_GT_OQ>(v, b);
+            let labels: __m256d;
+            std::arch::asm!(
+                "vblendvpd {r}, {z}, {l}, {m}",
+                r = lateout(ymm_reg) labels,
+                z = in(ymm_reg) zi,
+                l = in(ymm_reg) lab,
+                m = in(ymm_reg) better,
+                options(pure, nomem, nostack, preserves_flags),
+            );
+            _mm256_storeu_pd(bp.add(i), _mm256_max_pd(v, b));
+            _mm256_storeu_pd(zp.add(i) as *mut f64, labels);
+        }
+    }
+    merge_best_portable(
+        &mut z[quads..len],
+        &mut best[quads..len],
+        &col[quads..len],
+        label,
+    )
 }
 
 #[inline(always)]
@@ -560,6 +597,37 @@ mod tests {
         let views: Vec<&[f64]> = curves.iter().map(|c| c.as_slice()).collect();
         let q = crate::score_matrix(&views, t).unwrap();
         assert_eq!(fill_curves(&views, t).unwrap(), fill(q.view()));
+    }
+
+    #[test]
+    fn merge_best_is_the_portable_merge_bit_for_bit() {
+        // Ties, NaN on either side, signed zeros and infinities, every length mod 4: the
+        // AVX2 merge must pick the same rows and keep the same bits as the scalar `>`.
+        let specials = [f64::NAN, -0.0, 0.0, 1.0, f64::INFINITY, f64::NEG_INFINITY];
+        let mut s = 5u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            specials[(s >> 33) as usize % specials.len()]
+        };
+        for len in 0..23 {
+            let col: Vec<f64> = (0..len).map(|_| next()).collect();
+            let best: Vec<f64> = (0..len).map(|_| next()).collect();
+            let z: Vec<i64> = (0..len as i64).collect();
+            let (mut z1, mut b1) = (z.clone(), best.clone());
+            let (mut z2, mut b2) = (z.clone(), best.clone());
+            merge_best(&mut z1, &mut b1, &col, 7);
+            merge_best_portable(&mut z2, &mut b2, &col, 7);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(z1, z2, "len {len}");
+            assert_eq!(bits(&b1), bits(&b2), "len {len}");
+            // and the portable merge is the definition
+            for k in 0..len {
+                let won = col[k] > best[k];
+                assert_eq!(z2[k], if won { 7 } else { k as i64 });
+            }
+        }
     }
 
     #[test]

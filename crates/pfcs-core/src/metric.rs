@@ -515,16 +515,14 @@ fn tangent_columns_portable(flat: &[f64], d: usize, len: usize, cols: &mut [f64]
                 *o = next[k * d] - now[k * d];
             }
             tj[cnt..].fill(0.0);
+            // `f64::max`, not `if a > b`: the same value here (`b` starts at 0 and is never
+            // NaN; a NaN `a` loses either way), and no masked store (see `merge_best`).
             for (b, o) in big.iter_mut().zip(tj.iter()) {
-                let a = o.abs();
-                *b = if a > *b { a } else { *b };
+                *b = b.max(o.abs());
             }
         }
         // Zero steps stay zero (scaled by 1, then masked).
-        let mut scale = [1.0f64; RUN];
-        for (s, &b) in scale.iter_mut().zip(&big) {
-            *s = if b == 0.0 { 1.0 } else { b };
-        }
+        let scale: [f64; RUN] = std::array::from_fn(|k| if big[k] == 0.0 { 1.0 } else { big[k] });
         let mut norm2 = [0.0f64; RUN];
         for tj in t.iter_mut() {
             for ((o, &s), n) in tj.iter_mut().zip(&scale).zip(norm2.iter_mut()) {

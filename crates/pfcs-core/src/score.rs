@@ -201,6 +201,12 @@ impl CoveringMax {
         }
         // Window q: the suffix of its first block and the prefix of its last (the same
         // block when aligned: then either is the whole block). Written over `suffix`.
+        #[cfg(target_arch = "x86_64")]
+        if AVX {
+            // SAFETY: as for `scan4_avx2` above.
+            unsafe { combine_avx2(&mut suffix[..len], &prefix[w - 1..w - 1 + len]) };
+            return &self.suffix[..len];
+        }
         for (s, &p) in suffix[..len].iter_mut().zip(&prefix[w - 1..]) {
             *s = if p > *s { p } else { *s };
         }
@@ -284,6 +290,30 @@ unsafe fn scan4_avx2(a: &[f64], suffix: &mut [f64], prefix: &mut [f64], w: usize
                 _mm256_storeu_pd(sp.add(l * w + off), row);
             }
         }
+    }
+}
+
+/// `s = if p > s { p } else { s }` elementwise, as `_mm256_max_pd(p, s)` (the same
+/// operation) and a plain store. Written as the scalar select, the compiler turns it into a
+/// masked store (`vmaskmovpd`: the old value need not be stored), which on AMD Zen cost
+/// a third of the whole covering maximum.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn combine_avx2(suffix: &mut [f64], prefix: &[f64]) {
+    use std::arch::x86_64::*;
+    assert_eq!(suffix.len(), prefix.len());
+    let (sp, pp) = (suffix.as_mut_ptr(), prefix.as_ptr());
+    let len = suffix.len();
+    let quads = len - len % 4;
+    // SAFETY: i + 3 < quads <= len, the length of both slices (asserted).
+    unsafe {
+        for i in (0..quads).step_by(4) {
+            let m = _mm256_max_pd(_mm256_loadu_pd(pp.add(i)), _mm256_loadu_pd(sp.add(i)));
+            _mm256_storeu_pd(sp.add(i), m);
+        }
+    }
+    for (s, &p) in suffix[quads..].iter_mut().zip(&prefix[quads..]) {
+        *s = if p > *s { p } else { *s };
     }
 }
 
