@@ -93,9 +93,9 @@ impl FromStr for Metric {
 
 /// Writes the unit tangent `(b - a) / ‖b - a‖` into `out`, or zeros where `b == a`.
 ///
-/// Scales by the largest component first, so subnormal and huge differences normalise
-/// without underflow or overflow; the direction of a step between finite samples is
-/// always found.
+/// Scales by a power of two that brings the largest component into `[1, 2)` first: exact,
+/// so the tangent of a step is that of the step times any power of two (subnormal, huge
+/// and ordinary steps alike), and normalising can neither underflow nor overflow.
 #[inline]
 pub(crate) fn unit_tangent(a: &[f64], b: &[f64], out: &mut [f64]) {
     let mut big = 0.0f64;
@@ -103,26 +103,54 @@ pub(crate) fn unit_tangent(a: &[f64], b: &[f64], out: &mut [f64]) {
         *o = q - p;
         big = big.max(o.abs());
     }
-    if big.is_infinite() {
-        // Finite samples near f64::MAX whose difference overflows: halve first (exact).
-        big = 0.0;
-        for ((o, &p), &q) in out.iter_mut().zip(a).zip(b) {
-            *o = 0.5 * q - 0.5 * p;
-            big = big.max(o.abs());
-        }
-    }
     if big == 0.0 {
         return; // out is all zeros already
     }
+    if !scalable(big) {
+        // Outside the normal range of `inverse_pow2`: a first exact power of two.
+        if big.is_infinite() {
+            // Finite samples near f64::MAX whose difference overflows: halve first.
+            big = 0.0;
+            for ((o, &p), &q) in out.iter_mut().zip(a).zip(b) {
+                *o = 0.5 * q - 0.5 * p;
+                big = big.max(o.abs());
+            }
+        }
+        let pre = if big < f64::MIN_POSITIVE {
+            2f64.powi(600) // subnormal: every component becomes normal, exactly
+        } else if big >= 2f64.powi(1023) {
+            0.5
+        } else {
+            1.0
+        };
+        big *= pre;
+        out.iter_mut().for_each(|o| *o *= pre);
+    }
+    let r = inverse_pow2(big);
     let mut norm2 = 0.0;
     for o in out.iter_mut() {
-        *o /= big;
+        *o *= r;
         norm2 += *o * *o;
     }
     let inv = 1.0 / norm2.sqrt();
     for o in out.iter_mut() {
         *o *= inv;
     }
+}
+
+/// Whether `x >= 0` is normal and below `2^1023`, so [`inverse_pow2`] is exact.
+#[inline(always)]
+fn scalable(x: f64) -> bool {
+    (1..=2045).contains(&(x.to_bits() >> 52))
+}
+
+/// `2^-⌊log2 x⌋` for a [`scalable`] `x` (a finite power of two for any `x >= 0`): `x`
+/// times it is in `[1, 2)`, and multiplying by it is exact. From the exponent bits, so
+/// runs of samples vectorise; a multiplication where a division by `x` was.
+#[inline(always)]
+fn inverse_pow2(x: f64) -> f64 {
+    let e = (x.to_bits() >> 52).clamp(1, 2045);
+    f64::from_bits((2046 - e) << 52)
 }
 
 /// The unit tangents of an array's rows, `(len - 1) x d`, row-major.
@@ -478,8 +506,9 @@ impl Metric {
 /// rows), written column by column into `cols` (stride `stride`).
 ///
 /// The same operations as [`unit_tangent`], in the same order, so the same numbers, but
-/// for a run of samples at once, so that the divisions and square roots vectorise.
-/// Compiled for AVX2 too (the same operations, so the same numbers on every CPU).
+/// for a run of samples at once, so that the square roots and divisions vectorise; `d` of
+/// 1..8 is a constant of the loops. Compiled for AVX2 too (the same operations, so the
+/// same numbers on every CPU).
 fn tangent_columns(flat: &[f64], d: usize, len: usize, cols: &mut [f64], stride: usize) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
@@ -503,50 +532,73 @@ unsafe fn tangent_columns_avx2(
 
 #[inline(always)]
 fn tangent_columns_portable(flat: &[f64], d: usize, len: usize, cols: &mut [f64], stride: usize) {
-    const RUN: usize = 32;
-    // Fixed-length runs in local arrays: loops the compiler turns into vector code.
-    let mut t = vec![[0.0f64; RUN]; d];
+    match d {
+        1 => tangent_run::<1>(flat, d, len, cols, stride),
+        2 => tangent_run::<2>(flat, d, len, cols, stride),
+        3 => tangent_run::<3>(flat, d, len, cols, stride),
+        4 => tangent_run::<4>(flat, d, len, cols, stride),
+        5 => tangent_run::<5>(flat, d, len, cols, stride),
+        6 => tangent_run::<6>(flat, d, len, cols, stride),
+        7 => tangent_run::<7>(flat, d, len, cols, stride),
+        8 => tangent_run::<8>(flat, d, len, cols, stride),
+        _ => tangent_run::<0>(flat, d, len, cols, stride),
+    }
+}
+
+/// The body of [`tangent_columns`]; `D` is `d` as a constant, or 0 for any `d`.
+#[inline(always)]
+fn tangent_run<const D: usize>(
+    flat: &[f64],
+    d: usize,
+    len: usize,
+    cols: &mut [f64],
+    stride: usize,
+) {
+    const RUN: usize = 64;
+    let d = if D == 0 { d } else { D };
+    // Per dimension a run of differences, in fixed-length local runs: loops the compiler
+    // turns into vector code.
+    let mut diff = vec![[0.0f64; RUN]; d];
     for base in (0..len).step_by(RUN) {
         let cnt = RUN.min(len - base);
+        let rows = &flat[base * d..(base + cnt + 1) * d];
         let mut big = [0.0f64; RUN];
-        for (j, tj) in t.iter_mut().enumerate() {
-            let (now, next) = (&flat[base * d + j..], &flat[(base + 1) * d + j..]);
-            for (k, o) in tj.iter_mut().enumerate().take(cnt) {
-                *o = next[k * d] - now[k * d];
+        for (k, (now, next)) in rows
+            .chunks_exact(d)
+            .zip(rows[d..].chunks_exact(d))
+            .enumerate()
+        {
+            let mut m = 0.0f64;
+            for j in 0..d {
+                let v = next[j] - now[j];
+                diff[j][k] = v;
+                m = m.max(v.abs());
             }
-            tj[cnt..].fill(0.0);
-            // `f64::max`, not `if a > b`: the same value here (`b` starts at 0 and is never
-            // NaN; a NaN `a` loses either way), and no masked store (see `merge_best`).
-            for (b, o) in big.iter_mut().zip(tj.iter()) {
-                *b = b.max(o.abs());
-            }
+            big[k] = m;
         }
-        // Zero steps stay zero (scaled by 1, then masked).
-        let scale: [f64; RUN] = std::array::from_fn(|k| if big[k] == 0.0 { 1.0 } else { big[k] });
+        let r: [f64; RUN] = std::array::from_fn(|k| inverse_pow2(big[k]));
         let mut norm2 = [0.0f64; RUN];
-        for tj in t.iter_mut() {
-            for ((o, &s), n) in tj.iter_mut().zip(&scale).zip(norm2.iter_mut()) {
-                *o /= s;
+        for dj in diff.iter_mut() {
+            for ((o, &r), n) in dj.iter_mut().zip(&r).zip(norm2.iter_mut()) {
+                *o *= r;
                 *n += *o * *o;
             }
         }
-        let mut inv = [0.0f64; RUN];
-        for (i, &n) in inv.iter_mut().zip(&norm2) {
-            *i = 1.0 / n.sqrt();
-        }
-        for (j, tj) in t.iter().enumerate() {
+        let inv: [f64; RUN] = std::array::from_fn(|k| 1.0 / norm2[k].sqrt());
+        for (j, dj) in diff.iter().enumerate() {
             let col = &mut cols[j * stride + base..j * stride + base + cnt];
-            for (((c, &o), &i), &b) in col.iter_mut().zip(tj).zip(&inv).zip(&big) {
+            for (((c, &o), &i), &b) in col.iter_mut().zip(dj).zip(&inv).zip(&big) {
                 *c = if b == 0.0 { 0.0 } else { o * i };
             }
         }
-        // A step that overflows takes unit_tangent's careful path.
-        for (k, &b) in big.iter().enumerate().take(cnt) {
-            if b.is_infinite() {
-                let mut tk = vec![0.0; d];
+        // Subnormal or huge steps take unit_tangent's first scaling.
+        let special = |b: f64| b != 0.0 && !scalable(b);
+        if big[..cnt].iter().fold(false, |any, &b| any | special(b)) {
+            let mut tk = vec![0.0; d];
+            for k in (0..cnt).filter(|&k| special(big[k])) {
                 let at = (base + k) * d;
                 unit_tangent(&flat[at..at + d], &flat[at + d..at + 2 * d], &mut tk);
-                for (j, v) in tk.into_iter().enumerate() {
+                for (j, &v) in tk.iter().enumerate() {
                     cols[j * stride + base + k] = v;
                 }
             }
@@ -559,9 +611,50 @@ mod tests {
     use super::*;
 
     #[test]
+    fn unit_tangents_have_unit_length_and_the_step_direction() {
+        // Steps from subnormal to near f64::MAX, in every direction: unit length to a few
+        // ulps, and parallel to the step as computed in higher precision by hand.
+        let mut s = 9u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for scale in [5e-324, 1e-310, 1e-300, 1e-3, 1.0, 1e3, 1e300, 8e307] {
+            for d in 1..9 {
+                let a: Vec<f64> = (0..d).map(|_| next() * scale).collect();
+                let b: Vec<f64> = (0..d).map(|_| next() * scale).collect();
+                let mut t = vec![0.0; d];
+                unit_tangent(&a, &b, &mut t);
+                let step: Vec<f64> = a.iter().zip(&b).map(|(p, q)| q - p).collect();
+                if step.iter().all(|&v| v == 0.0) {
+                    assert!(t.iter().all(|&v| v == 0.0));
+                    continue;
+                }
+                let norm: f64 = t.iter().map(|v| v * v).sum::<f64>().sqrt();
+                assert!(
+                    (norm - 1.0).abs() < 8.0 * f64::EPSILON,
+                    "scale {scale} d {d}: {norm}"
+                );
+                // Parallel: t_j * |step|_max == step_j / (|step|/|step|_max) up to rounding.
+                let m = step.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let rel: Vec<f64> = step.iter().map(|v| v / m).collect();
+                let rn = rel.iter().map(|v| v * v).sum::<f64>().sqrt();
+                for (tj, rj) in t.iter().zip(&rel) {
+                    assert!(
+                        (tj - rj / rn).abs() < 8.0 * f64::EPSILON,
+                        "scale {scale} d {d}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn tangent_columns_equal_unit_tangents_bit_for_bit() {
         let mut s = 3u64;
-        for d in 1..6 {
+        for d in 1..11 {
             let rows = 300;
             let mut x = Array2::from_shape_fn((rows, d), |_| {
                 s = s
@@ -575,6 +668,9 @@ mod tests {
             x.row_mut(21).fill(-f64::MAX);
             x[[40, 0]] = 5e-324; // subnormal steps
             x[[41, 0]] = 0.0;
+            x.row_mut(60).fill(0.0); // steps of at least 2^1023, finite
+            x.row_mut(61).fill(9e307);
+            x[[90, 0]] = x[[89, 0]] + 2f64.powi(-1022); // the smallest normal step
             let want = unit_tangents(x.view());
             let (len, stride) = (rows - 1, rows + 3);
             // The dispatched version (AVX2 where the CPU has it) and the portable one.
