@@ -416,6 +416,28 @@ fn largest(values: &[f64]) -> f64 {
         .fold(f64::NEG_INFINITY, |a, &b| if b > a { b } else { a })
 }
 
+/// The rows `k` in `lo..hi` (`lo >= 1`) where `z[k] != z[k - 1]`, ascending. Runs are
+/// long, so eight rows at a time are first tested together (a branch-free test the
+/// compiler vectorises), and only a group with a change is looked at row by row.
+fn changes(z: &[i64], lo: usize, hi: usize) -> Vec<usize> {
+    const GROUP: usize = 8;
+    let mut out = Vec::new();
+    let mut k = lo;
+    while k + GROUP <= hi {
+        let (now, before) = (&z[k..k + GROUP], &z[k - 1..k - 1 + GROUP]);
+        let any = now
+            .iter()
+            .zip(before)
+            .fold(false, |any, (a, b)| any | (a != b));
+        if any {
+            out.extend((k..k + GROUP).filter(|&i| z[i] != z[i - 1]));
+        }
+        k += GROUP;
+    }
+    out.extend((k..hi).filter(|&i| z[i] != z[i - 1]));
+    out
+}
+
 /// Splits labels into runs; `score(label, start, stop)` scores a labelled run. Long label
 /// arrays are split and scored in parallel (the runs do not depend on how).
 fn split(
@@ -434,14 +456,15 @@ fn split(
                 .map(|c| {
                     let lo = (c * PARALLEL_RUNS).max(1);
                     let hi = ((c + 1) * PARALLEL_RUNS).min(t);
-                    (lo..hi).filter(|&k| z[k] != z[k - 1]).collect()
+                    changes(z, lo, hi)
                 })
                 .collect();
             std::iter::once(0)
                 .chain(parts.into_iter().flatten())
                 .collect()
         }),
-        _ => std::iter::once(0)
+        Some(z) => std::iter::once(0).chain(changes(z, 1, t)).collect(),
+        None => std::iter::once(0)
             .chain((1..t).filter(|&k| labels[k] != labels[k - 1]))
             .collect(),
     };
@@ -467,7 +490,37 @@ const PARALLEL_RUNS: usize = 1 << 16;
 
 #[cfg(test)]
 mod tests {
-    use super::largest;
+    use super::{changes, largest};
+
+    #[test]
+    fn changes_are_the_rows_that_differ_from_the_previous_one() {
+        let mut s = 1u64;
+        for (len, run) in [
+            (1usize, 1u64),
+            (2, 1),
+            (9, 2),
+            (17, 1),
+            (100, 3),
+            (1000, 40),
+            (4099, 700),
+        ] {
+            let z: Vec<i64> = (0..len)
+                .scan(0i64, |l, _| {
+                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    if (s >> 33) % run == 0 {
+                        *l = ((s >> 40) % 4) as i64 - 1;
+                    }
+                    Some(*l)
+                })
+                .collect();
+            let want: Vec<usize> = (1..len).filter(|&k| z[k] != z[k - 1]).collect();
+            assert_eq!(changes(&z, 1.min(len), len), want, "len {len}");
+            for lo in [1, 3, 8, 9].into_iter().filter(|&lo| lo < len) {
+                let part: Vec<usize> = want.iter().copied().filter(|&k| k >= lo).collect();
+                assert_eq!(changes(&z, lo, len), part, "len {len} lo {lo}");
+            }
+        }
+    }
 
     /// The lanes give the one-chain maximum for every length and position of the maximum,
     /// skipping NaNs, and `-inf` for no value.
