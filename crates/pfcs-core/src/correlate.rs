@@ -8,15 +8,15 @@
 use std::fmt;
 use std::mem::MaybeUninit;
 use std::str::FromStr;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
 
 use ndarray::{ArrayView2, CowArray, Ix2};
 use rayon::prelude::*;
-use realfft::num_complex::Complex;
-use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::num_complex::Complex;
 
 use crate::error::{Error, Result};
 use crate::metric::{unit_tangents, Correlated, Metric, Scan, Shift};
+use crate::rfft::RealFft;
 
 /// How similarity curves are computed. Both methods give the same numbers to rounding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -419,8 +419,11 @@ impl FftSetup {
         let t_max = u_lens.iter().copied().max().unwrap_or(1);
         let (n, _) = fft_block(v_len, &u_lens, d);
         let h = n / 2 + 1;
-        let (r2c, c2r) = plans(n);
-        let kernel = BlockKernel { r2c, c2r, n, d };
+        let kernel = BlockKernel {
+            fft: RealFft::of_size(n),
+            n,
+            d,
+        };
         // Conjugated spectra of every sub-task and dimension (correlation is conj(U)·V),
         // `d` runs of `h` per sub-task; one task per (sub-task, dimension).
         // Transformed in the worker's scratch and written conjugated, so the megabytes of
@@ -436,7 +439,7 @@ impl FftSetup {
             buf.iter_mut().zip(col).for_each(|(b, &v)| *b = v);
             buf[col.len()..].fill(0.0);
             let spec = &mut scr.spec[..h];
-            let _ = kernel.r2c.process_with_scratch(buf, spec, &mut scr.fwd);
+            kernel.fft.forward(buf, spec, &mut scr.fft);
             dst.iter_mut().zip(spec.iter()).for_each(|(o, s)| {
                 o.write(s.conj());
             });
@@ -576,24 +579,9 @@ impl Correlated {
     }
 }
 
-/// Forward and inverse plans of size `n`, made once per process and size (planning computes
-/// twiddle factors, which costs as much as several transforms).
-fn plans(n: usize) -> (Arc<dyn RealToComplex<f64>>, Arc<dyn ComplexToReal<f64>>) {
-    static PLANNER: OnceLock<Mutex<RealFftPlanner<f64>>> = OnceLock::new();
-    let planner = PLANNER.get_or_init(|| Mutex::new(RealFftPlanner::new()));
-    // A poisoned lock only means another thread panicked while planning; the planner's
-    // cache is still valid, and a fresh planner would do as well.
-    let mut guard = match planner.lock() {
-        Ok(g) => g,
-        Err(poisoned) => poisoned.into_inner(),
-    };
-    (guard.plan_fft_forward(n), guard.plan_fft_inverse(n))
-}
-
 /// The FFT plans shared by every block.
 struct BlockKernel {
-    r2c: Arc<dyn RealToComplex<f64>>,
-    c2r: Arc<dyn ComplexToReal<f64>>,
+    fft: Arc<RealFft>,
     n: usize,
     d: usize,
 }
@@ -602,15 +590,14 @@ struct BlockKernel {
 struct Scratch {
     n: usize,
     d: usize,
-    /// The block's `d` columns, transformed in place (realfft uses its input as scratch).
+    /// The block's `d` columns, transformed in place (the FFT uses its input as scratch).
     cols: Vec<f64>,
     spec: Vec<Complex<f64>>,
     acc: Vec<Complex<f64>>,
     real: Vec<f64>,
     energy_hi: Vec<f64>,
     energy_lo: Vec<f64>,
-    fwd: Vec<Complex<f64>>,
-    inv: Vec<Complex<f64>>,
+    fft: Vec<Complex<f64>>,
 }
 
 /// Scratch larger than this is made per rayon job and dropped, not kept in a thread for the
@@ -664,8 +651,7 @@ impl BlockKernel {
             real: vec![0.0; self.n],
             energy_hi: vec![0.0; self.n + 1],
             energy_lo: vec![0.0; self.n + 1],
-            fwd: self.r2c.make_scratch_vec(),
-            inv: self.c2r.make_scratch_vec(),
+            fft: vec![Complex::default(); self.fft.scratch_len()],
         }
     }
 
@@ -678,8 +664,8 @@ impl BlockKernel {
         F: Fn(&mut Scratch, I::Item) + Sync + Send,
     {
         let h = self.n / 2 + 1;
-        let fwd_inv = self.r2c.get_scratch_len() + self.c2r.get_scratch_len();
-        let bytes = 8 * (self.d * self.n + 3 * (self.n + 1)) + 16 * ((self.d + 1) * h + fwd_inv);
+        let bytes = 8 * (self.d * self.n + 3 * (self.n + 1))
+            + 16 * ((self.d + 1) * h + self.fft.scratch_len());
         if bytes <= KEEP_SCRATCH_BYTES {
             items.for_each(|item| self.with_scratch(|s| body(s, item)));
         } else {
@@ -708,7 +694,7 @@ impl BlockKernel {
             .chunks_exact_mut(self.n)
             .zip(s.spec.chunks_exact_mut(h))
         {
-            let _ = self.r2c.process_with_scratch(col, spec, &mut s.fwd);
+            self.fft.forward(col, spec, &mut s.fft);
         }
     }
 
@@ -718,12 +704,9 @@ impl BlockKernel {
     fn correlate(&self, s: &mut Scratch, conj_spectrum: &[Complex<f64>]) {
         let h = self.n / 2 + 1;
         spectral_sum(&mut s.acc, &s.spec, conj_spectrum, self.d, h);
-        // A real signal's spectrum is real at DC and Nyquist; clear the rounding there.
-        s.acc[0].im = 0.0;
-        s.acc[h - 1].im = 0.0;
-        let _ = self
-            .c2r
-            .process_with_scratch(&mut s.acc, &mut s.real, &mut s.inv);
+        // A real signal's spectrum is real at DC and Nyquist: the inverse takes the rounding
+        // there as zero.
+        self.fft.inverse(&mut s.acc, &mut s.real, &mut s.fft);
     }
 }
 

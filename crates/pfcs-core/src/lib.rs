@@ -33,6 +33,7 @@ mod assign;
 mod correlate;
 mod error;
 mod metric;
+mod rfft;
 mod score;
 mod segment;
 mod stream;
