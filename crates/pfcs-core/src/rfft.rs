@@ -192,7 +192,8 @@ unsafe fn twiddle_pairs_avx2<const FORWARD: bool>(bins: &mut [Complex<f64>], tw:
     // `bins` (2 * pairs < half) and twiddles k - 1, k within `tw`.
     unsafe {
         let odd_sign = _mm256_set_pd(-0.0, 0.0, -0.0, 0.0);
-        for k in (1..=done).step_by(2) {
+        for pair in 0..done / 2 {
+            let k = 1 + 2 * pair;
             let a = _mm256_loadu_pd(bp.add(2 * k));
             let r = _mm256_loadu_pd(bp.add(2 * (half - k - 1)));
             let b = _mm256_permute2f128_pd(r, r, 0x01);
