@@ -164,8 +164,13 @@ fn best_free_row(q: ArrayView2<f64>, c: usize, z: &[i64]) -> Option<(f64, usize)
     best
 }
 
-/// Rows per parallel chunk of [`fill_curves`] and [`gaps_curves`].
+/// Rows per parallel chunk of [`fill_curves`].
 const ROWS: usize = 1 << 14;
+
+/// Offsets per chunk of [`gaps_curves`]: after each placement only the chunks whose
+/// candidate was taken are rescanned, so small chunks rescan little (table-setting gaps
+/// 0.67-0.72 -> 0.63 ms from 16384 to 1024; T = 1e6 no slower).
+const GAPS_CHUNK: usize = 1 << 10;
 
 /// [`fill`] of `score_matrix(curves, demo_len)`, without storing `Q`: each chunk of rows
 /// keeps a running best over the sub-tasks, in order, so ties go to the lowest index.
@@ -294,7 +299,7 @@ fn merge_best_portable(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64)
 /// the best one, and the first free sample it covers (`next_free`), ties to the earliest.
 pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
     check_curves(curves, demo_len)?;
-    Ok(in_pool(|| gaps_labels(curves, demo_len, ROWS)))
+    Ok(in_pool(|| gaps_labels(curves, demo_len, GAPS_CHUNK)))
 }
 
 /// [`gaps_curves`] of checked curves, each cut into chunks of `chunk` offsets.
@@ -538,6 +543,7 @@ mod tests {
         for trial in 0..1200 {
             let big = trial % 100 == 0;
             let (t, chunk) = match trial % 3 {
+                _ if big && trial % 200 == 0 => (3 * ROWS - 40 + next(80), GAPS_CHUNK),
                 _ if big => (3 * ROWS - 40 + next(80), ROWS),
                 0 => (1 + next(12), 1 + next(4)),
                 1 => (1 + next(150), 1 + next(40)),
