@@ -403,6 +403,15 @@ fn runs(labels: ArrayView1<i64>, curves: &[&[f64]]) -> Vec<Segment> {
 /// `f64::max` in one chain waits on every comparison, and a run's windows can span a
 /// whole curve. A maximum does not depend on the order it is taken in.
 fn largest(values: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { largest_avx2(values) };
+    }
+    largest_portable(values)
+}
+
+fn largest_portable(values: &[f64]) -> f64 {
     let mut lanes = [f64::NEG_INFINITY; 8];
     let chunks = values.chunks_exact(8);
     let rest = chunks.remainder();
@@ -411,9 +420,39 @@ fn largest(values: &[f64]) -> f64 {
             *m = if v > *m { v } else { *m };
         }
     }
+    fold_lanes(rest, &lanes)
+}
+
+/// The rest of the values, then the lanes, in order: ties (signed zeros) go to the first.
+fn fold_lanes(rest: &[f64], lanes: &[f64; 8]) -> f64 {
     rest.iter()
-        .chain(&lanes)
+        .chain(lanes)
         .fold(f64::NEG_INFINITY, |a, &b| if b > a { b } else { a })
+}
+
+/// [`largest_portable`]'s lanes in two AVX registers (`_mm256_max_pd(v, m)` is `if v > m
+/// { v } else { m }`), then the same fold: the same value, bits included.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn largest_avx2(values: &[f64]) -> f64 {
+    use std::arch::x86_64::*;
+    let chunks = values.chunks_exact(8);
+    let rest = chunks.remainder();
+    let mut lanes = [f64::NEG_INFINITY; 8];
+    // SAFETY: each chunk holds 8 values, two loads of 4; `lanes` holds two stores of 4.
+    unsafe {
+        let (mut lo, mut hi) = (
+            _mm256_set1_pd(f64::NEG_INFINITY),
+            _mm256_set1_pd(f64::NEG_INFINITY),
+        );
+        for chunk in chunks {
+            lo = _mm256_max_pd(_mm256_loadu_pd(chunk.as_ptr()), lo);
+            hi = _mm256_max_pd(_mm256_loadu_pd(chunk.as_ptr().add(4)), hi);
+        }
+        _mm256_storeu_pd(lanes.as_mut_ptr(), lo);
+        _mm256_storeu_pd(lanes.as_mut_ptr().add(4), hi);
+    }
+    fold_lanes(rest, &lanes)
 }
 
 /// The rows `k` in `lo..hi` (`lo >= 1`) where `z[k] != z[k - 1]`, ascending. Runs are
@@ -490,7 +529,7 @@ const PARALLEL_RUNS: usize = 1 << 16;
 
 #[cfg(test)]
 mod tests {
-    use super::{changes, largest};
+    use super::{changes, largest, largest_portable};
 
     #[test]
     fn changes_are_the_rows_that_differ_from_the_previous_one() {
@@ -542,5 +581,21 @@ mod tests {
             }
         }
         assert_eq!(largest(&[f64::NAN; 9]), f64::NEG_INFINITY);
+        // The dispatched (AVX2) lanes keep the portable bits: signed-zero ties, NaNs.
+        let specials = [0.0, -0.0, f64::NAN, -1.0, f64::NEG_INFINITY];
+        let mut s = 3u64;
+        for len in 0..70 {
+            let v: Vec<f64> = (0..len)
+                .map(|_| {
+                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    specials[(s >> 33) as usize % specials.len()]
+                })
+                .collect();
+            assert_eq!(
+                largest(&v).to_bits(),
+                largest_portable(&v).to_bits(),
+                "len {len}"
+            );
+        }
     }
 }
