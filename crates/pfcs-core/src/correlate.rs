@@ -862,6 +862,7 @@ impl NeumaierSum {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_data::lcg;
     use ndarray::{array, Array2};
 
     fn curves(
@@ -871,18 +872,6 @@ mod tests {
         m: Method,
     ) -> Vec<Vec<f64>> {
         super::curves(metric, x, ys, m, &Scan::of(x, ys))
-    }
-
-    fn lcg(seed: u64, len: usize) -> Vec<f64> {
-        let mut s = seed;
-        (0..len)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-            })
-            .collect()
     }
 
     #[test]

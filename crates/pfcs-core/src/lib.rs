@@ -37,6 +37,8 @@ mod rfft;
 mod score;
 mod segment;
 mod stream;
+#[cfg(test)]
+mod test_data;
 mod warp;
 
 pub use assign::{fill, fill_curves, gaps, gaps_curves, Mode, UNLABELLED};

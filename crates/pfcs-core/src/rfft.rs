@@ -232,19 +232,8 @@ unsafe fn twiddle_pairs_avx2<const FORWARD: bool>(bins: &mut [Complex<f64>], tw:
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_data::lcg;
     use realfft::RealFftPlanner;
-
-    fn lcg(seed: u64, len: usize) -> Vec<f64> {
-        let mut s = seed;
-        (0..len)
-            .map(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 10.0
-            })
-            .collect()
-    }
 
     #[test]
     fn realffts_numbers_bit_for_bit() {
