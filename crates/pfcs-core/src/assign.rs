@@ -2,6 +2,7 @@
 //! Algorithm 1).
 
 use std::fmt;
+use std::mem::MaybeUninit;
 use std::str::FromStr;
 
 use ndarray::{Array1, ArrayView2, Axis};
@@ -177,55 +178,55 @@ const GAPS_CHUNK: usize = 1 << 10;
 pub fn fill_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
     check_curves(curves, demo_len)?;
     let widths: Vec<usize> = curves.iter().map(|c| demo_len - c.len() + 1).collect();
-    // Every label is written by `fill_rows`. Not zeros: a zeroed request is served from
-    // fresh pages the kernel faults in one by one (≈ 2k faults per call at T = 1e6 under
-    // jemalloc), where a fill reuses freed memory.
-    let mut z = Array1::from_elem(demo_len, UNLABELLED);
-    fill_rows(curves, &widths, 0, z.view_mut());
-    Ok(z)
+    // Not pre-filled: `fill_rows` writes every label (a fill of 8 MB at T = 1e6 was 2 % of
+    // a call; a zeroed request would be served from fresh pages the kernel faults in).
+    let mut z = Vec::with_capacity(demo_len);
+    fill_rows(curves, &widths, 0, &mut z.spare_capacity_mut()[..demo_len]);
+    // SAFETY: `fill_rows` wrote every one of the `demo_len` labels.
+    unsafe { z.set_len(demo_len) };
+    Ok(Array1::from(z))
 }
 
-/// Labels rows `first .. first + out.len()` of the curves' score matrix into `out` by a
-/// running best over the sub-tasks in order (ties to the lowest index). `curves[i]` may be
-/// a piece of sub-task `i`'s curve covering the windows those rows need; `widths[i]` is its
-/// length in samples.
+/// Labels rows `first .. first + out.len()` of the curves' score matrix into every value
+/// of `out` by a running best over the sub-tasks in order (ties to the lowest index;
+/// [`UNLABELLED`] without curves). `curves[i]` may be a piece of sub-task `i`'s curve
+/// covering the windows those rows need; `widths[i]` is its length in samples.
 pub(crate) fn fill_rows(
     curves: &[&[f64]],
     widths: &[usize],
     first: usize,
-    mut out: ndarray::ArrayViewMut1<i64>,
+    out: &mut [MaybeUninit<i64>],
 ) {
+    if curves.is_empty() {
+        out.iter_mut().for_each(|z| {
+            z.write(UNLABELLED);
+        });
+        return;
+    }
     // Chunks at least as long as the widest window keep the covering maximum O(chunk).
     let rows = ROWS.max(widths.iter().copied().max().unwrap_or(1));
     in_pool(|| {
-        out.axis_chunks_iter_mut(Axis(0), rows)
-            .into_par_iter()
-            .enumerate()
-            .for_each_init(
-                || (CoveringMax::default(), Vec::new()),
-                |(m, best), (c, mut out)| {
-                    let start = first + c * rows;
-                    for (i, (curve, &width)) in curves.iter().zip(widths).enumerate() {
-                        let col = m.run(curve, width, start, out.len());
-                        if i == 0 {
-                            // Every sample is covered by some window, so sub-task 0 always
-                            // has a finite score and starts the running best.
-                            best.clear();
-                            best.extend_from_slice(col);
-                            out.fill(0);
-                            continue;
-                        }
-                        match out.as_slice_mut() {
-                            Some(z) => merge_best(z, best, col, i as i64),
-                            None => {
-                                let mut z = out.to_vec();
-                                merge_best(&mut z, best, col, i as i64);
-                                out.assign(&Array1::from(z));
-                            }
-                        }
-                    }
-                },
-            );
+        out.par_chunks_mut(rows).enumerate().for_each_init(
+            || (CoveringMax::default(), Vec::new()),
+            |(m, best), (c, out)| {
+                let start = first + c * rows;
+                // Sub-task 0 starts the running best: every sample is covered by some
+                // window, so its score is finite.
+                let col = m.run(curves[0], widths[0], start, out.len());
+                best.clear();
+                best.extend_from_slice(col);
+                out.iter_mut().for_each(|z| {
+                    z.write(0);
+                });
+                // SAFETY: every label of the chunk was written on the line above, and
+                // `MaybeUninit<i64>` has the layout of `i64`.
+                let z = unsafe { &mut *(out as *mut [MaybeUninit<i64>] as *mut [i64]) };
+                for (i, (curve, &width)) in curves.iter().zip(widths).enumerate().skip(1) {
+                    let col = m.run(curve, width, start, z.len());
+                    merge_best(z, best, col, i as i64);
+                }
+            },
+        );
     })
 }
 
@@ -323,7 +324,7 @@ fn gaps_labels(curves: &[&[f64]], demo_len: usize, chunk: usize) -> Array1<i64> 
         .collect();
     let first: Vec<_> = all
         .par_iter()
-        .map(|&(c, q)| chunk_best(curves[c], q * chunk, chunk, |_| true, |n| n))
+        .map(|&(c, q)| chunk_best(curves[c], q * chunk, chunk, None))
         .collect();
     let mut chunks: Vec<Vec<Option<(f64, usize)>>> = vec![Vec::new(); m];
     for (&(c, _), b) in all.iter().zip(first) {
@@ -332,16 +333,16 @@ fn gaps_labels(curves: &[&[f64]], demo_len: usize, chunk: usize) -> Array1<i64> 
     let mut best: Vec<Option<(f64, usize)>> = chunks.iter().map(|c| first_best(c)).collect();
     while let Some((i, j)) = pick(&best) {
         let k = place(&mut z, i, j, width[i]);
-        for r in (0..j + k).rev() {
-            let nf = if z[r] == UNLABELLED {
-                r
-            } else {
-                next_free[r + 1]
-            };
-            if r < j && nf == next_free[r] {
+        // The placed samples and the labelled run before them now lead to the first free
+        // sample after the placement; a free sample ends the run (its own entry, and every
+        // one before it, is unchanged).
+        let after = next_free[j + k];
+        next_free[j..j + k].fill(after);
+        for r in (0..j).rev() {
+            if z[r] == UNLABELLED {
                 break;
             }
-            next_free[r] = nf;
+            next_free[r] = after;
         }
         best[i] = None;
         chunks[i].clear();
@@ -356,10 +357,7 @@ fn gaps_labels(curves: &[&[f64]], demo_len: usize, chunk: usize) -> Array1<i64> 
         }
         let fresh: Vec<_> = stale
             .par_iter()
-            .map(|&(c, q)| {
-                let valid = |n: usize| next_free[n] < n + width[c];
-                chunk_best(curves[c], q * chunk, chunk, valid, |n| next_free[n])
-            })
+            .map(|&(c, q)| chunk_best(curves[c], q * chunk, chunk, Some((&next_free, width[c]))))
             .collect();
         for (&(c, q), b) in stale.iter().zip(fresh) {
             chunks[c][q] = b;
@@ -377,8 +375,10 @@ fn gaps_labels(curves: &[&[f64]], demo_len: usize, chunk: usize) -> Array1<i64> 
 /// processor overlaps them instead of waiting on one long dependency chain.
 const LANES: usize = 8;
 
-/// The candidate of offsets `lo .. lo + len` of a curve: the first window `valid` accepts
-/// holding the largest value, as `(value, row(offset))`; `None` if there is none.
+/// The candidate of offsets `lo .. lo + len` of a curve: the first window holding the
+/// largest value as `(value, row)`, `None` if there is none. Without `free` every window
+/// counts and its row is its offset; with `free = (next_free, width)` only windows covering
+/// a free sample count (`next_free[n] < n + width`) and the row is that first free sample.
 ///
 /// NaN and −∞ are skipped: Algorithm 1 never picks them. Since `next_free` never decreases,
 /// the first of equal values covers the earliest free sample, the tie rule of [`gaps`].
@@ -388,32 +388,59 @@ fn chunk_best(
     curve: &[f64],
     lo: usize,
     len: usize,
-    valid: impl Fn(usize) -> bool,
-    row: impl Fn(usize) -> usize,
+    free: Option<(&[usize], usize)>,
 ) -> Option<(f64, usize)> {
     let hi = curve.len().min(lo + len);
+    let values = &curve[lo..hi];
     let mut bv = [f64::NEG_INFINITY; LANES];
     let mut bn = [usize::MAX; LANES];
-    let mut scan = |n0: usize, block: &[f64]| {
-        for (l, &v) in block.iter().enumerate() {
-            let take = (v > bv[l]) & valid(n0 + l);
-            bv[l] = if take { v } else { bv[l] };
-            bn[l] = if take { n0 + l } else { bn[l] };
+    match free {
+        None => scan_best::<false>(values, &[], lo, 0, &mut bv, &mut bn),
+        Some((next_free, width)) => {
+            scan_best::<true>(values, &next_free[lo..hi], lo, width, &mut bv, &mut bn)
         }
-    };
-    let blocks = curve[lo..hi].chunks_exact(LANES);
-    let rest = blocks.remainder();
-    for (b, block) in blocks.enumerate() {
-        scan(lo + b * LANES, block);
     }
-    scan(hi - rest.len(), rest);
     let mut best: Option<(f64, usize)> = None;
     for (&v, &n) in bv.iter().zip(&bn) {
         if n != usize::MAX && best.is_none_or(|(w, k)| v > w || (v == w && n < k)) {
             best = Some((v, n));
         }
     }
-    best.map(|(v, n)| (v, row(n)))
+    best.map(|(v, n)| (v, free.map_or(n, |(next_free, _)| next_free[n])))
+}
+
+/// The lanes of [`chunk_best`] over `values` (offsets `lo ..`), with `FREE` the window test
+/// on `next_free` (the same offsets' entries): plain slices, so the loop vectorises.
+#[inline(always)]
+fn scan_best<const FREE: bool>(
+    values: &[f64],
+    next_free: &[usize],
+    lo: usize,
+    width: usize,
+    bv: &mut [f64; LANES],
+    bn: &mut [usize; LANES],
+) {
+    let mut scan = |n0: usize, block: &[f64], free: &[usize]| {
+        for (l, &v) in block.iter().enumerate() {
+            let take = (v > bv[l]) & (!FREE || free[l] < n0 + l + width);
+            bv[l] = if take { v } else { bv[l] };
+            bn[l] = if take { n0 + l } else { bn[l] };
+        }
+    };
+    let blocks = values.chunks_exact(LANES);
+    let rest = blocks.remainder();
+    let at_rest = values.len() - rest.len();
+    for (b, block) in blocks.enumerate() {
+        let at = b * LANES;
+        let free = if FREE {
+            &next_free[at..at + LANES]
+        } else {
+            &[][..]
+        };
+        scan(lo + at, block, free);
+    }
+    let free = if FREE { &next_free[at_rest..] } else { &[][..] };
+    scan(lo + at_rest, rest, free);
 }
 
 /// The first of the largest chunk candidates: chunks are in offset order, so on ties the
@@ -467,6 +494,14 @@ mod tests {
     fn fill_ties_to_lowest() {
         let q = array![[1.0, 1.0, 0.0], [0.0, 2.0, 2.0], [-1.0, -3.0, -0.5]];
         assert_eq!(fill(q.view()).to_vec(), vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn fill_without_curves_leaves_every_sample_unlabelled() {
+        // The labels are not pre-filled: without a curve, `fill_rows` must still write them.
+        for t in [1, 7, ROWS + 3] {
+            assert_eq!(fill_curves(&[], t).unwrap().to_vec(), vec![UNLABELLED; t]);
+        }
     }
 
     #[test]

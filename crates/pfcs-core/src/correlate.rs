@@ -434,15 +434,20 @@ impl FftSetup {
             .par_chunks_mut(h)
             .enumerate();
         kernel.for_each_with_scratch(tasks, |scr, (c, dst)| {
-            let col = subs[c / d].u.column(c % d);
+            let (u, j) = (&subs[c / d].u, c % d);
             let buf = &mut scr.cols[..n];
-            buf.iter_mut().zip(col).for_each(|(b, &v)| *b = v);
-            buf[col.len()..].fill(0.0);
+            match u.as_slice() {
+                // Row-major (as `correlated` makes it): column j is every d-th value.
+                Some(rows) => buf
+                    .iter_mut()
+                    .zip(rows[j..].iter().step_by(d))
+                    .for_each(|(b, &v)| *b = v),
+                None => buf.iter_mut().zip(u.column(j)).for_each(|(b, &v)| *b = v),
+            }
+            buf[u.nrows()..].fill(0.0);
             let spec = &mut scr.spec[..h];
             kernel.fft.forward(buf, spec, &mut scr.fft);
-            dst.iter_mut().zip(spec.iter()).for_each(|(o, s)| {
-                o.write(s.conj());
-            });
+            write_conj(dst, spec);
         });
         // SAFETY: the chunks of `h` cover all `total` values, and each chunk's task wrote
         // every value of it (`spec` has `h` bins).
@@ -708,6 +713,31 @@ impl BlockKernel {
         // there as zero.
         self.fft.inverse(&mut s.acc, &mut s.real, &mut s.fft);
     }
+}
+
+/// `dst = conj(src)`, every value of `dst` (compiled for AVX2 too: negation is exact, so
+/// the numbers are the same).
+fn write_conj(dst: &mut [MaybeUninit<Complex<f64>>], src: &[Complex<f64>]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { write_conj_avx2(dst, src) };
+    }
+    write_conj_portable(dst, src)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn write_conj_avx2(dst: &mut [MaybeUninit<Complex<f64>>], src: &[Complex<f64>]) {
+    write_conj_portable(dst, src)
+}
+
+#[inline(always)]
+fn write_conj_portable(dst: &mut [MaybeUninit<Complex<f64>>], src: &[Complex<f64>]) {
+    assert_eq!(dst.len(), src.len());
+    dst.iter_mut().zip(src).for_each(|(o, s)| {
+        o.write(s.conj());
+    });
 }
 
 /// `acc = Σ_j v_j · u_j` over the `d` runs of `h` bins of `v` and `u`.

@@ -129,7 +129,8 @@ impl Segmenter {
         let unit = corr.unit();
         // Rows per piece: a multiple of the block step, large against the sub-tasks.
         let rows = (PIECE_ROWS.max(4 * w_max)).div_ceil(unit) * unit;
-        let mut labels = Array1::from_elem(t, UNLABELLED);
+        let mut labels = Vec::with_capacity(t);
+        let out = &mut labels.spare_capacity_mut()[..t];
         for a in (0..t).step_by(rows) {
             let b = (a + rows).min(t);
             let n0 = (a + 1).saturating_sub(w_max) / unit * unit;
@@ -140,9 +141,11 @@ impl Segmenter {
                 }
             }
             let views: Vec<&[f64]> = pieces.iter().map(|p| p.as_slice()).collect();
-            fill_rows(&views, &widths, a - n0, labels.slice_mut(ndarray::s![a..b]));
+            fill_rows(&views, &widths, a - n0, &mut out[a..b]);
         }
-        Ok(labels)
+        // SAFETY: the pieces cover rows 0 .. t, and `fill_rows` wrote every label of each.
+        unsafe { labels.set_len(t) };
+        Ok(Array1::from(labels))
     }
 
     /// The similarity curve of every sub-task, validated like [`Segmenter::segment`].
