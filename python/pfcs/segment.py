@@ -130,6 +130,8 @@ def as_matrix(data: ArrayLike, what: str) -> np.ndarray:
     A 1-D array is one dimension. Integers, booleans and float32 are converted exactly;
     complex, object and string data are refused rather than silently truncated.
     """
+    if type(data) is np.ndarray and data.ndim == 2 and data.dtype == np.float64 and data.dtype.isnative:
+        return data  # the common case, without the checks below (a small call is microseconds)
     if isinstance(data, np.ma.MaskedArray) and np.ma.is_masked(data):
         raise TypeError(
             f"{what} is a masked array with masked samples; pfcs does not skip samples, so fill "
@@ -157,7 +159,8 @@ def as_matrix(data: ArrayLike, what: str) -> np.ndarray:
 
 def _subtask_arrays(subtasks: Subtasks) -> tuple[tuple[str, ...], list[np.ndarray], list[int], bool]:
     """Names, the templates (several per name where a list is given) and each one's name index."""
-    if isinstance(subtasks, Mapping):
+    # A list or tuple (the common case) skips the ABC checks, microseconds of a small call.
+    if type(subtasks) not in (list, tuple) and isinstance(subtasks, Mapping):
         names = tuple(str(k) for k in subtasks)
         if len(set(names)) != len(names):
             raise ValueError(f"sub-task names must be unique after str(): {list(names)}")
@@ -174,7 +177,9 @@ def _subtask_arrays(subtasks: Subtasks) -> tuple[tuple[str, ...], list[np.ndarra
                 arrays.append(as_matrix(v, f"sub-task {n!r}"))
                 owner.append(i)
         return names, arrays, owner, True
-    if isinstance(subtasks, np.ndarray) or not isinstance(subtasks, Sequence) or isinstance(subtasks, (str, bytes)):
+    if type(subtasks) not in (list, tuple) and (
+        isinstance(subtasks, np.ndarray) or not isinstance(subtasks, Sequence) or isinstance(subtasks, (str, bytes))
+    ):
         raise TypeError(
             "subtasks must be a sequence of arrays or a mapping name -> array (or list of arrays), "
             f"got {type(subtasks).__name__}; wrap a single sub-task in a list: [subtask]"
@@ -211,11 +216,14 @@ def _template_names(names: tuple[str, ...], owner: list[int], named: bool) -> Op
 
 
 def _channels_input(demo: Any) -> bool:
+    if isinstance(demo, np.ndarray):
+        return False
     from .channels import Demonstration
 
     return isinstance(demo, (Mapping, Demonstration))
 
 
+@functools.lru_cache(maxsize=1)
 def _physical_memory() -> Optional[int]:
     """The machine's memory in bytes: the most a result may need (None where unknown)."""
     try:
