@@ -121,8 +121,13 @@ pub(crate) struct Correlator<'a> {
 struct FftSetup {
     shift: Shift,
     subs: Vec<Correlated>,
-    /// Per sub-task `d` conjugated spectra of `n / 2 + 1` bins, one after the other.
+    /// Per sub-task `d` conjugated spectra of `n / 2 + 1` bins, one after the other; empty
+    /// when `inline`.
     spectra: Vec<Complex<f64>>,
+    /// One block on one thread (small calls): each sub-task's spectra are made just before
+    /// its correlation, in the worker's scratch, instead of all up front: used from cache,
+    /// not written out and read back (a megabyte at the table-setting task).
+    inline: bool,
     kernel: BlockKernel,
     step: usize,
 }
@@ -424,6 +429,18 @@ impl FftSetup {
             n,
             d,
         };
+        let step = n - t_max + 1;
+        let inline = last_block(v_len, n, step) == 0 && rayon::current_num_threads() == 1;
+        if inline {
+            return FftSetup {
+                shift,
+                subs,
+                spectra: Vec::new(),
+                inline,
+                kernel,
+                step,
+            };
+        }
         // Conjugated spectra of every sub-task and dimension (correlation is conj(U)·V),
         // `d` runs of `h` per sub-task; one task per (sub-task, dimension).
         // Transformed in the worker's scratch and written conjugated, so the megabytes of
@@ -434,19 +451,14 @@ impl FftSetup {
             .par_chunks_mut(h)
             .enumerate();
         kernel.for_each_with_scratch(tasks, |scr, (c, dst)| {
-            let (u, j) = (&subs[c / d].u, c % d);
-            let buf = &mut scr.cols[..n];
-            match u.as_slice() {
-                // Row-major (as `correlated` makes it): column j is every d-th value.
-                Some(rows) => buf
-                    .iter_mut()
-                    .zip(rows[j..].iter().step_by(d))
-                    .for_each(|(b, &v)| *b = v),
-                None => buf.iter_mut().zip(u.column(j)).for_each(|(b, &v)| *b = v),
-            }
-            buf[u.nrows()..].fill(0.0);
             let spec = &mut scr.spec[..h];
-            kernel.fft.forward(buf, spec, &mut scr.fft);
+            kernel.subtask_spectrum(
+                &subs[c / d].u,
+                c % d,
+                &mut scr.cols[..n],
+                spec,
+                &mut scr.fft,
+            );
             write_conj(dst, spec);
         });
         // SAFETY: the chunks of `h` cover all `total` values, and each chunk's task wrote
@@ -456,8 +468,9 @@ impl FftSetup {
             shift,
             subs,
             spectra,
+            inline,
             kernel,
-            step: n - t_max + 1,
+            step,
         }
     }
 
@@ -528,7 +541,20 @@ impl FftSetup {
             }
             kernel.forward(scr);
             for (i, skip, out) in outputs {
-                kernel.correlate(scr, &self.spectra[i * d * h..(i + 1) * d * h]);
+                if self.inline {
+                    // The block's columns are spent (transformed): room for the sub-task's.
+                    let mut conj = std::mem::take(&mut scr.conj);
+                    conj.resize(d * h, Complex::default());
+                    for (j, spec) in conj.chunks_exact_mut(h).enumerate() {
+                        let buf = &mut scr.cols[..n];
+                        kernel.subtask_spectrum(&self.subs[i].u, j, buf, spec, &mut scr.fft);
+                        spec.iter_mut().for_each(|c| c.im = -c.im);
+                    }
+                    kernel.correlate(scr, &conj);
+                    scr.conj = conj;
+                } else {
+                    kernel.correlate(scr, &self.spectra[i * d * h..(i + 1) * d * h]);
+                }
                 self.subs[i].finish(scr, n, skip, out);
             }
         });
@@ -603,6 +629,8 @@ struct Scratch {
     energy_hi: Vec<f64>,
     energy_lo: Vec<f64>,
     fft: Vec<Complex<f64>>,
+    /// A sub-task's conjugated spectra, for `FftSetup::inline` (empty otherwise).
+    conj: Vec<Complex<f64>>,
 }
 
 /// Scratch larger than this is made per rayon job and dropped, not kept in a thread for the
@@ -657,7 +685,31 @@ impl BlockKernel {
             energy_hi: vec![0.0; self.n + 1],
             energy_lo: vec![0.0; self.n + 1],
             fft: vec![Complex::default(); self.fft.scratch_len()],
+            conj: Vec::new(),
         }
+    }
+
+    /// `spec` = the spectrum of column `j` of a sub-task's rows `u`, zero-padded to the
+    /// block (`buf`, `n` values, is overwritten).
+    fn subtask_spectrum(
+        &self,
+        u: &ndarray::Array2<f64>,
+        j: usize,
+        buf: &mut [f64],
+        spec: &mut [Complex<f64>],
+        scratch: &mut [Complex<f64>],
+    ) {
+        let d = u.ncols();
+        match u.as_slice() {
+            // Row-major (as `correlated` makes it): column j is every d-th value.
+            Some(rows) => buf
+                .iter_mut()
+                .zip(rows[j..].iter().step_by(d))
+                .for_each(|(b, &v)| *b = v),
+            None => buf.iter_mut().zip(u.column(j)).for_each(|(b, &v)| *b = v),
+        }
+        buf[u.nrows()..].fill(0.0);
+        self.fft.forward(buf, spec, scratch);
     }
 
     /// Runs `body` on every item in parallel with a worker's scratch: the one this thread

@@ -300,7 +300,24 @@ impl Scan {
 /// Four rows at a time, row `k` summed into accumulator `k % 4` (combined in a fixed order
 /// at the end), so the additions are four independent chains per column instead of one,
 /// and the row length is a constant the compiler unrolls.
+/// Compiled for AVX2 too, like [`tangent_columns`]: the same operations, the same numbers.
 fn row_sums<const D: usize>(flat: &[f64], inv: f64) -> (Vec<f64>, f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { row_sums_avx2::<D>(flat, inv) };
+    }
+    row_sums_portable::<D>(flat, inv)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn row_sums_avx2<const D: usize>(flat: &[f64], inv: f64) -> (Vec<f64>, f64) {
+    row_sums_portable::<D>(flat, inv)
+}
+
+#[inline(always)]
+fn row_sums_portable<const D: usize>(flat: &[f64], inv: f64) -> (Vec<f64>, f64) {
     let mut sum = [[0.0f64; D]; 4];
     let mut big = [[0.0f64; D]; 4];
     let quads = flat.chunks_exact(4 * D);

@@ -81,18 +81,27 @@ fn fft_equals_direct_on_long_blocks_and_constant_stretches() {
 
 #[test]
 fn results_do_not_depend_on_thread_count() {
-    let t = 300_000;
+    // Many blocks, and one block (on one thread its sub-task spectra are made inline).
+    for (t, apart, len, blocks) in [(300_000, 50_000, 1500, 20..1000), (3000, 400, 1000, 1..2)] {
+        thread_count_invariance(t, apart, len, blocks);
+    }
+}
+
+fn thread_count_invariance(t: usize, apart: usize, len: usize, blocks: std::ops::Range<usize>) {
     let x = Array2::from_shape_fn((t, 3), |(r, c)| {
         ((r as f64) * 0.0007 * (c + 1) as f64).sin() + 1e-3 * ((r * 7919 + c) % 101) as f64
     });
     let ys: Vec<Array2<f64>> = (0..4)
         .map(|i| {
-            x.slice(s![i * 50_000..i * 50_000 + 1500 + 300 * i, ..])
+            x.slice(s![i * apart..i * apart + len + len / 5 * i, ..])
                 .to_owned()
         })
         .collect();
     let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+    let lens: Vec<usize> = ys.iter().map(|y| y.nrows()).collect();
     for metric in Metric::ALL {
+        let plan = pfcs_core::plan(metric, t, &lens, 3, Method::Fft).unwrap();
+        assert!(blocks.contains(&plan.blocks), "{metric}: {plan:?}");
         for mode in [Mode::Fill, Mode::Gaps] {
             let run = |threads| {
                 let pool = rayon::ThreadPoolBuilder::new()
