@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use crate::correlate::in_pool;
 use crate::error::{Error, Result};
-use crate::score::{check_curves, CoveringMax};
+use crate::score::{check_curves, chunk_len, CoveringMax};
 
 /// The label of a sample no sub-task was assigned to.
 pub const UNLABELLED: i64 = -1;
@@ -203,8 +203,7 @@ pub(crate) fn fill_rows(
         });
         return;
     }
-    // Chunks at least as long as the widest window keep the covering maximum O(chunk).
-    let rows = ROWS.max(widths.iter().copied().max().unwrap_or(1));
+    let rows = chunk_len(ROWS, widths.iter().copied().max().unwrap_or(1));
     in_pool(|| {
         out.par_chunks_mut(rows).enumerate().for_each_init(
             || (CoveringMax::default(), Vec::new()),

@@ -42,8 +42,7 @@ pub fn score_rows(
             .zip(curves.par_iter())
             .for_each(|(mut col, curve)| {
                 let width = demo_len - curve.len() + 1;
-                // Chunks at least as long as the window keep the work per chunk O(chunk).
-                let chunk = CHUNK.max(width);
+                let chunk = chunk_len(CHUNK, width);
                 col.axis_chunks_iter_mut(Axis(0), chunk)
                     .into_par_iter()
                     .enumerate()
@@ -83,6 +82,16 @@ pub(crate) fn check_curves(curves: &[&[f64]], demo_len: usize) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Outputs per chunk of covering maxima for windows of at most `w` samples: about
+/// `target`, at least `w` (so a chunk's work stays O(chunk)), and such that a chunk and its
+/// windows span whole groups of four blocks of `w`, which [`CoveringMax`] scans in AVX
+/// registers (a remainder of 1-3 blocks goes one value at a time: fill at T = 1e6, M = 5,
+/// w = 2000 took 7.7-8.0 ms with 16384 rows, 6.9-7.0 ms with 14001). No result depends on it.
+pub(crate) fn chunk_len(target: usize, w: usize) -> usize {
+    let groups = (target / (4 * w)).max(1);
+    groups * 4 * w - w + 1
 }
 
 /// Blocks scanned side by side by [`CoveringMax`]: independent running maxima, so the
