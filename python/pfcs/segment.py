@@ -317,9 +317,11 @@ def segment(
         of = np.asarray(owner, dtype=np.int64)
         labels = np.where(labels >= 0, of[np.maximum(labels, 0)], -1)
         runs = _merge_runs([(int(of[l]) if l >= 0 else -1, a, b, sc) for l, a, b, sc in runs])
+    # tuple.__new__ skips the namedtuple's Python-level __new__: half the cost per run
+    # (hundreds of runs at T = 1e6 with metric="cos").
+    make = tuple.__new__
     segments = tuple(
-        Segment(label, names[label] if label >= 0 else None, start, stop, score)
-        for label, start, stop, score in runs
+        [make(Segment, (label, names[label] if label >= 0 else None, start, stop, score)) for label, start, stop, score in runs]
     )
     return Segmentation(
         labels, tuple(curves), names, segments, metric, mode, method, tuple(owner), (math.nan,) * len(segments)
