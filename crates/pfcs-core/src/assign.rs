@@ -211,9 +211,9 @@ pub(crate) fn fill_rows(
                 let start = first + c * rows;
                 // Sub-task 0 starts the running best: every sample is covered by some
                 // window, so its score is finite.
-                let col = m.run(curves[0], widths[0], start, out.len());
+                let (s, p) = m.parts(curves[0], widths[0], start, out.len());
                 best.clear();
-                best.extend_from_slice(col);
+                best.extend(s.iter().zip(p).map(|(&s, &p)| if p > s { p } else { s }));
                 out.iter_mut().for_each(|z| {
                     z.write(0);
                 });
@@ -221,24 +221,25 @@ pub(crate) fn fill_rows(
                 // `MaybeUninit<i64>` has the layout of `i64`.
                 let z = unsafe { &mut *(out as *mut [MaybeUninit<i64>] as *mut [i64]) };
                 for (i, (curve, &width)) in curves.iter().zip(widths).enumerate().skip(1) {
-                    let col = m.run(curve, width, start, z.len());
-                    merge_best(z, best, col, i as i64);
+                    let (s, p) = m.parts(curve, width, start, z.len());
+                    merge_best(z, best, s, p, i as i64);
                 }
             },
         );
     })
 }
 
-/// Where `col` beats `best` strictly, takes its value and `label` (branch-free; compiled
-/// for AVX2 too, where it has a blend instruction: the same result on every CPU).
+/// Where the covering maximum `v = if p > s { p } else { s }` ([`CoveringMax::parts`])
+/// beats `best` strictly, takes its value and `label` (branch-free; compiled for AVX2 too,
+/// where it has a blend instruction: the same result on every CPU).
 #[inline(never)]
-fn merge_best(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
+fn merge_best(z: &mut [i64], best: &mut [f64], s: &[f64], p: &[f64], label: i64) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2, checked on the line above.
-        return unsafe { merge_best_avx2(z, best, col, label) };
+        return unsafe { merge_best_avx2(z, best, s, p, label) };
     }
-    merge_best_portable(z, best, col, label)
+    merge_best_portable(z, best, s, p, label)
 }
 
 /// [`merge_best_portable`] four rows at a time, stored unconditionally: `best` by
@@ -250,17 +251,18 @@ fn merge_best(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
 /// masked store again.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn merge_best_avx2(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
+unsafe fn merge_best_avx2(z: &mut [i64], best: &mut [f64], s: &[f64], p: &[f64], label: i64) {
     use std::arch::x86_64::*;
-    let len = z.len().min(best.len()).min(col.len());
+    let len = z.len().min(best.len()).min(s.len()).min(p.len());
     let quads = len - len % 4;
-    let (zp, bp, cp) = (z.as_mut_ptr(), best.as_mut_ptr(), col.as_ptr());
-    // SAFETY: i + 3 < quads <= len, within all three slices; the asm only reads and
+    let (zp, bp, sp, pp) = (z.as_mut_ptr(), best.as_mut_ptr(), s.as_ptr(), p.as_ptr());
+    // SAFETY: i + 3 < quads <= len, within all four slices; the asm only reads and
     // writes registers.
     unsafe {
         let lab = _mm256_castsi256_pd(_mm256_set1_epi64x(label));
         for i in (0..quads).step_by(4) {
-            let (v, b) = (_mm256_loadu_pd(cp.add(i)), _mm256_loadu_pd(bp.add(i)));
+            let v = _mm256_max_pd(_mm256_loadu_pd(pp.add(i)), _mm256_loadu_pd(sp.add(i)));
+            let b = _mm256_loadu_pd(bp.add(i));
             let zi = _mm256_loadu_pd(zp.add(i) as *const f64);
             let better = _mm256_cmp_pd::<_CMP_GT_OQ>(v, b);
             let labels: __m256d;
@@ -279,14 +281,16 @@ unsafe fn merge_best_avx2(z: &mut [i64], best: &mut [f64], col: &[f64], label: i
     merge_best_portable(
         &mut z[quads..len],
         &mut best[quads..len],
-        &col[quads..len],
+        &s[quads..len],
+        &p[quads..len],
         label,
     )
 }
 
 #[inline(always)]
-fn merge_best_portable(z: &mut [i64], best: &mut [f64], col: &[f64], label: i64) {
-    for ((z, b), &v) in z.iter_mut().zip(best.iter_mut()).zip(col) {
+fn merge_best_portable(z: &mut [i64], best: &mut [f64], s: &[f64], p: &[f64], label: i64) {
+    for ((z, b), (&s, &p)) in z.iter_mut().zip(best.iter_mut()).zip(s.iter().zip(p)) {
+        let v = if p > s { p } else { s };
         let better = v > *b;
         *b = if better { v } else { *b };
         *z = if better { label } else { *z };
@@ -652,20 +656,24 @@ mod tests {
             specials[(s >> 33) as usize % specials.len()]
         };
         for len in 0..23 {
-            let col: Vec<f64> = (0..len).map(|_| next()).collect();
+            // The covering maximum comes in two parts (suffix, prefix), combined in the merge.
+            let sfx: Vec<f64> = (0..len).map(|_| next()).collect();
+            let pfx: Vec<f64> = (0..len).map(|_| next()).collect();
             let best: Vec<f64> = (0..len).map(|_| next()).collect();
             let z: Vec<i64> = (0..len as i64).collect();
             let (mut z1, mut b1) = (z.clone(), best.clone());
             let (mut z2, mut b2) = (z.clone(), best.clone());
-            merge_best(&mut z1, &mut b1, &col, 7);
-            merge_best_portable(&mut z2, &mut b2, &col, 7);
+            merge_best(&mut z1, &mut b1, &sfx, &pfx, 7);
+            merge_best_portable(&mut z2, &mut b2, &sfx, &pfx, 7);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(z1, z2, "len {len}");
             assert_eq!(bits(&b1), bits(&b2), "len {len}");
             // and the portable merge is the definition
             for k in 0..len {
-                let won = col[k] > best[k];
+                let col = if pfx[k] > sfx[k] { pfx[k] } else { sfx[k] };
+                let won = col > best[k];
                 assert_eq!(z2[k], if won { 7 } else { k as i64 });
+                assert_eq!(b2[k].to_bits(), if won { col } else { best[k] }.to_bits());
             }
         }
     }

@@ -127,26 +127,57 @@ impl CoveringMax {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn run_avx2(&mut self, curve: &[f64], width: usize, first: usize, len: usize) -> &[f64] {
-        self.run_with::<true>(curve, width, first, len)
+        self.run_with::<true, true>(curve, width, first, len).0
     }
 
     fn run_portable(&mut self, curve: &[f64], width: usize, first: usize, len: usize) -> &[f64] {
-        self.run_with::<false>(curve, width, first, len)
+        self.run_with::<false, true>(curve, width, first, len).0
     }
 
-    /// The algorithm; with `AVX` (only from [`CoveringMax::run_avx2`]) blocks are scanned
-    /// four at a time in AVX registers ([`scan4_avx2`]), the same maxima in the same order.
-    #[inline(always)]
-    fn run_with<const AVX: bool>(
+    /// [`CoveringMax::run`] before its last pass: `(s, p)` with the covering maxima
+    /// `if p[k] > s[k] { p[k] } else { s[k] }` (`_mm256_max_pd(p, s)`), for a caller that
+    /// reads them once anyway (the fill's merge), so they are not written out first.
+    pub(crate) fn parts(
         &mut self,
         curve: &[f64],
         width: usize,
         first: usize,
         len: usize,
-    ) -> &[f64] {
+    ) -> (&[f64], &[f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.parts_avx2(curve, width, first, len) };
+        }
+        self.run_with::<false, false>(curve, width, first, len)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn parts_avx2(
+        &mut self,
+        curve: &[f64],
+        width: usize,
+        first: usize,
+        len: usize,
+    ) -> (&[f64], &[f64]) {
+        self.run_with::<true, false>(curve, width, first, len)
+    }
+
+    /// The algorithm; with `AVX` (only from the `_avx2` methods) blocks are scanned four at
+    /// a time in AVX registers ([`scan4_avx2`]), the same maxima in the same order. With
+    /// `COMBINE` the maxima (and nothing else), else [`CoveringMax::parts`].
+    #[inline(always)]
+    fn run_with<const AVX: bool, const COMBINE: bool>(
+        &mut self,
+        curve: &[f64],
+        width: usize,
+        first: usize,
+        len: usize,
+    ) -> (&[f64], &[f64]) {
         let w = width;
         if len == 0 {
-            return &[];
+            return (&[], &[]);
         }
         // a[0 .. span], padded to whole blocks. Only a[0 .. span] is ever read for an
         // output (a window never leaves the span), so inside the curve `a` is the curve
@@ -210,16 +241,19 @@ impl CoveringMax {
         }
         // Window q: the suffix of its first block and the prefix of its last (the same
         // block when aligned: then either is the whole block). Written over `suffix`.
+        if !COMBINE {
+            return (&self.suffix[..len], &self.prefix[w - 1..w - 1 + len]);
+        }
         #[cfg(target_arch = "x86_64")]
         if AVX {
             // SAFETY: as for `scan4_avx2` above.
             unsafe { combine_avx2(&mut suffix[..len], &prefix[w - 1..w - 1 + len]) };
-            return &self.suffix[..len];
+            return (&self.suffix[..len], &[]);
         }
         for (s, &p) in suffix[..len].iter_mut().zip(&prefix[w - 1..]) {
             *s = if p > *s { p } else { *s };
         }
-        &self.suffix[..len]
+        (&self.suffix[..len], &[])
     }
 }
 
