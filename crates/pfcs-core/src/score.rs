@@ -116,22 +116,7 @@ impl CoveringMax {
     /// The covering maxima of samples `first .. first + len` (compiled for AVX2 too: the
     /// same operations, so the same numbers on every CPU).
     pub(crate) fn run(&mut self, curve: &[f64], width: usize, first: usize, len: usize) -> &[f64] {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked on the line above.
-            return unsafe { self.run_avx2(curve, width, first, len) };
-        }
-        self.run_portable(curve, width, first, len)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn run_avx2(&mut self, curve: &[f64], width: usize, first: usize, len: usize) -> &[f64] {
-        self.run_with::<true, true>(curve, width, first, len).0
-    }
-
-    fn run_portable(&mut self, curve: &[f64], width: usize, first: usize, len: usize) -> &[f64] {
-        self.run_with::<false, true>(curve, width, first, len).0
+        self.dispatch::<true>(curve, width, first, len).0
     }
 
     /// [`CoveringMax::run`] before its last pass: `(s, p)` with the covering maxima
@@ -144,27 +129,37 @@ impl CoveringMax {
         first: usize,
         len: usize,
     ) -> (&[f64], &[f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked on the line above.
-            return unsafe { self.parts_avx2(curve, width, first, len) };
-        }
-        self.run_with::<false, false>(curve, width, first, len)
+        self.dispatch::<false>(curve, width, first, len)
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn parts_avx2(
+    fn dispatch<const COMBINE: bool>(
         &mut self,
         curve: &[f64],
         width: usize,
         first: usize,
         len: usize,
     ) -> (&[f64], &[f64]) {
-        self.run_with::<true, false>(curve, width, first, len)
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.run_avx2::<COMBINE>(curve, width, first, len) };
+        }
+        self.run_with::<false, COMBINE>(curve, width, first, len)
     }
 
-    /// The algorithm; with `AVX` (only from the `_avx2` methods) blocks are scanned four at
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn run_avx2<const COMBINE: bool>(
+        &mut self,
+        curve: &[f64],
+        width: usize,
+        first: usize,
+        len: usize,
+    ) -> (&[f64], &[f64]) {
+        self.run_with::<true, COMBINE>(curve, width, first, len)
+    }
+
+    /// The algorithm; with `AVX` (only from [`CoveringMax::run_avx2`]) blocks are scanned four at
     /// a time in AVX registers ([`scan4_avx2`]), the same maxima in the same order. With
     /// `COMBINE` the maxima (and nothing else), else [`CoveringMax::parts`].
     #[inline(always)]
@@ -459,7 +454,7 @@ mod tests {
                     let rows = t - first;
                     let (mut m, mut r) = (CoveringMax::default(), CoveringMax::default());
                     let fast = m.run(&curve, w, first, rows).to_vec();
-                    let plain = r.run_portable(&curve, w, first, rows).to_vec();
+                    let plain = r.run_with::<false, true>(&curve, w, first, rows).0.to_vec();
                     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                     assert_eq!(
                         bits(&fast),
