@@ -235,7 +235,8 @@ impl CoveringMax {
             group = end;
         }
         // Window q: the suffix of its first block and the prefix of its last (the same
-        // block when aligned: then either is the whole block). Written over `suffix`.
+        // block when aligned: then either is the whole block). Without `COMBINE` the two
+        // are returned side by side; with it their maximum is written over `suffix`.
         if !COMBINE {
             return (&self.suffix[..len], &self.prefix[w - 1..w - 1 + len]);
         }
