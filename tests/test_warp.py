@@ -44,7 +44,9 @@ def cases(draw):
 def _run(X, templates, classes, occurrence, stride=1):
     names = [f"c{c}" for c in range(max(classes) + 1)]
     subs = {n: [y for y, c in zip(templates, classes) if c == i] for i, n in enumerate(names)}
-    return pfcs.segment(X, subs, metric="warp", mode=occurrence, stride=stride)
+    # The engine on the values as given (the reference compares them so); the default
+    # features are tested in tests/test_features.py.
+    return pfcs.segment(X, subs, metric="warp", mode=occurrence, stride=stride, features="raw")
 
 
 def _chain_cost(X, seg, templates, classes):
@@ -147,7 +149,7 @@ def test_confidence_is_low_when_two_subtasks_look_alike():
     b = a + [0, 1e-3]  # nearly the same motion
     c = np.c_[1 + 0 * t, t]
     X = np.r_[a, c] + np.random.default_rng(3).normal(0, 1e-2, (80, 2))  # a recording is never exact
-    seg = pfcs.segment(X, {"a": a, "b": b, "c": c}, mode="repeat")
+    seg = pfcs.segment(X, {"a": a, "b": b, "c": c}, mode="repeat", features="raw")
     conf = dict(zip([s.name for s in seg.segments], seg.confidence))
     assert conf["c"] > 0.9
     assert conf[seg.segments[0].name] < 0.5

@@ -11,6 +11,7 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
+from .features import FEATURES
 from .segment import ALL_METRICS, METHODS, MODES, WARP_MODES, Segmentation, segment
 
 
@@ -172,9 +173,12 @@ def cmd_segment(args: argparse.Namespace) -> int:
     for name, path in args.subtask:
         subtasks.setdefault(name, []).append(load(path))
     subtasks = {n: v[0] if len(v) == 1 else v for n, v in subtasks.items()}
+    given = (demo, subtasks)  # channels stay channels: segment() decides per channel what it compares
     if multi is not None:
         demo, subtasks, view = multi[1](demo, subtasks)
-    seg = segment(demo, subtasks, metric=args.metric, mode=args.mode, method=args.method)
+    features = getattr(args, "features", None)
+    seg = segment(*given, metric=args.metric, mode=args.mode, method=args.method,
+                  **({} if features is None else {"features": features}))
     print(f"{args.demo}: {len(demo)} samples x {demo.shape[1]} dims, metric {seg.metric}, mode {seg.mode}, smoothing {smooth.spec}")
     print(_segments_table(seg))
     if args.out:
@@ -298,6 +302,10 @@ def parser() -> argparse.ArgumentParser:
                    help="warp: once (default; each sub-task exactly once) or repeat; the paper's metrics: "
                         "fill (default; label every sample) or gaps (each sub-task at most once)")
     s.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed; same numbers to rounding (default: auto)")
+    s.add_argument("--features", choices=FEATURES, default=None,
+                   help="metric warp: auto (default; per channel from the templates: a gripper keeps its level, "
+                        "a position is compared by its changes, so where a sub-task was recorded does not matter) "
+                        "or raw (the values as given)")
     s.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
     s.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
     s.add_argument("--out", metavar="FILE", help="write the result to .json (segments and labels) or .csv (segments)")

@@ -1,15 +1,20 @@
-"""Every choice of representative: how each method fares when the user picks the templates.
+"""Every choice of representative, on every full task: how each method fares when the
+user picks the templates and the task was recorded on another day.
 
-The paper reports one choice of one demonstration per class. The shared data has four
-demonstrations of each of the five classes, so there are 4^5 = 1024 choices; this runs a
-method on all of them (full task 1730997119, its published ground truth) and reports the
-mean, minimum and maximum overall accuracy and the mean per class, not the best case.
+The shared data has four full tasks and four demonstrations of each of the five classes,
+so there are 4^5 = 1024 choices of one representative per class. This runs a method on all
+of them for every full task and reports, per task, the mean and minimum overall accuracy
+and the accuracy with all four demonstrations of every class given together (a list per
+class).
 
-Honest protocol (issue 6): the 1024 choices are split into a **tuning** part (napkin and
-fork representatives among the first two demonstrations of their class: 256 choices) and
-the **held-out** rest (768). Defaults were chosen by looking at the tuning part only; both
-parts are reported. ``all-demos`` is one more run with all four demonstrations of every
-class given together (a list per class), which pfcs's methods accept.
+Ground truth: the authors' for 1730997119, and for the other three the labels derived
+from the recorded gripper by :mod:`pfcs.experiments.gripper_labels` (shipped as data,
+never looked at by a method).
+
+Honest protocol (issue 16): pfcs's earlier defaults (position + log gripper aperture,
+``once``) were chosen on 1730997119, so that task is marked "chosen on" and the figure that
+leads is the mean over the other three. The default features (:mod:`pfcs.features`) are
+decided from the templates alone.
 
 ``python -m pfcs.experiments.choices`` (or ``pfcs reproduce choices``) prints the table.
 """
@@ -19,76 +24,77 @@ from __future__ import annotations
 import itertools
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .. import evaluate, io, preprocess
 from .. import channels as _channels
 from ..segment import segment
+from . import gripper_labels
 from .table_setting import SAVGOL, TASK
 
-#: Methods by name: (channels, preprocessing, metric, mode). "paper" rows are the paper's
-#: metrics and modes as published; "pfcs" rows are this library's method.
-METHODS: Dict[str, Tuple[Tuple[str, ...], str, str, str]] = {
-    "paper: savgol301 COS gaps": (("position",), "savgol", "cos", "gaps"),
-    "paper: savgol301 COS fill": (("position",), "savgol", "cos", "fill"),
-    "paper: gcv COS gaps": (("position",), "gcv", "cos", "gaps"),
-    "paper: raw SSE gaps": (("position",), "raw", "sse", "gaps"),
-    "paper: raw COS gaps": (("position",), "raw", "cos", "gaps"),
-    "paper: raw CCS gaps": (("position",), "raw", "ccs", "gaps"),
-    "pfcs: warp once, position": (("position",), "raw", "warp", "once"),
-    "pfcs: warp repeat, position": (("position",), "raw", "warp", "repeat"),
-    "pfcs: warp once, position + gripper": (("position", "gripper"), "raw", "warp", "once"),
-    "pfcs: warp once, position + gripper_closed": (("position", "gripper_closed"), "raw", "warp", "once"),
-    "pfcs: warp once, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once"),
-    "pfcs: warp repeat, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "repeat"),
-    "pfcs: warp once, position + joints": (("position", "joint_positions"), "raw", "warp", "once"),
-    "pfcs: warp once, position + joints + gripper_log": (("position", "joint_positions", "gripper_log"), "raw", "warp", "once"),
-    "pfcs: warp once, gripper_log": (("gripper_log",), "raw", "warp", "once"),
+#: Methods by name: (channels, preprocessing, metric, mode, features). "paper" rows are the
+#: paper's metrics and modes as published; "pfcs" rows are this library's method
+#: (``features="raw"``: the values as given; ``None``: the default, :mod:`pfcs.features`).
+METHODS: Dict[str, Tuple[Tuple[str, ...], str, str, Optional[str], Optional[str]]] = {
+    "paper: savgol301 COS gaps": (("position",), "savgol", "cos", "gaps", None),
+    "paper: savgol301 COS fill": (("position",), "savgol", "cos", "fill", None),
+    "paper: gcv COS gaps": (("position",), "gcv", "cos", "gaps", None),
+    "paper: raw SSE gaps": (("position",), "raw", "sse", "gaps", None),
+    "paper: raw COS gaps": (("position",), "raw", "cos", "gaps", None),
+    "paper: raw CCS gaps": (("position",), "raw", "ccs", "gaps", None),
+    "pfcs: default, position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None),
+    "pfcs: default, position": (("position",), "raw", "warp", None, None),
+    "pfcs: warp once, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once", None),
+    "pfcs: warp repeat, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "repeat", None),
+    "pfcs: warp once, raw position": (("position",), "raw", "warp", "once", "raw"),
+    "pfcs: warp once, raw position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once", "raw"),
+    "pfcs: warp once, raw position + gripper": (("position", "gripper"), "raw", "warp", "once", "raw"),
+    "pfcs: warp once, raw position + joints + gripper_log": (("position", "joint_positions", "gripper_log"), "raw", "warp", "once", "raw"),
 }
-#: The methods `run` uses by default (the full list takes a few minutes).
+#: The methods `run` uses by default.
 DEFAULT_METHODS = (
     "paper: savgol301 COS gaps",
     "paper: raw SSE gaps",
-    "pfcs: warp once, position",
-    "pfcs: warp repeat, position",
-    "pfcs: warp once, position + gripper_log",
+    "pfcs: warp once, raw position + gripper_log",
+    "pfcs: default, position + gripper_log",
 )
+#: The full task the earlier defaults were chosen on.
+CHOSEN_ON = TASK
 
 
 @dataclass
 class ChoiceResult:
-    """One method over every choice of representative."""
+    """One method on one full task over every choice of representative."""
 
     method: str
+    task: str
     #: Per choice (tuple of sub-task stems, in class order): overall accuracy in [0, 1].
     overall: Dict[Tuple[str, ...], float]
     #: Per choice: per-class accuracy in [0, 1], in class order.
     per_class: Dict[Tuple[str, ...], Tuple[float, ...]]
     #: Overall accuracy with all demonstrations of every class given together.
     all_demos: float
-    tune: frozenset
     seconds_per_call: float
     classes: Tuple[str, ...] = field(default=())
 
-    def summary(self, part: str = "all") -> Tuple[float, float, float]:
-        """(mean, min, max) overall accuracy in percent over `part`: all, tune or held."""
-        keys = [k for k in self.overall if part == "all" or (k in self.tune) == (part == "tune")]
-        v = 100 * np.array([self.overall[k] for k in keys])
+    def summary(self) -> Tuple[float, float, float]:
+        """(mean, min, max) overall accuracy in percent over the choices."""
+        v = 100 * np.array(list(self.overall.values()))
         return float(v.mean()), float(v.min()), float(v.max())
 
     def class_means(self) -> Tuple[float, ...]:
         return tuple(float(x) for x in 100 * np.mean(list(self.per_class.values()), axis=0))
 
 
-def _inputs(data: io.TableSetting, channels: Tuple[str, ...], prep: str):
+def _inputs(data: io.TableSetting, task: str, channels: Tuple[str, ...], prep: str):
     """(demo, stem -> template): plain arrays for position, Demonstrations otherwise."""
     if channels == ("position",):
-        demo = data.full_tasks[TASK]
+        demo = data.full_tasks[task]
         subs = dict(data.subtasks)
     else:
-        demo = data.channels(TASK, channels)
+        demo = data.channels(task, channels)
         subs = {s: data.channels(s, channels) for s in data.subtasks}
     if prep in ("savgol", "gcv"):
         smooth = (lambda a: preprocess.savgol(a, **SAVGOL)) if prep == "savgol" else preprocess.gcv
@@ -105,95 +111,110 @@ def run(
     data_dir: Optional[str] = None,
     limit: Optional[int] = None,
     progress: Optional[Callable[[str], None]] = None,
+    tasks: Optional[Sequence[str]] = None,
 ) -> List[ChoiceResult]:
-    """Evaluate `methods` (names of :data:`METHODS`) on every choice of representative.
-
-    `limit` keeps only every k-th choice (for a quick look; the reported tables use all).
-    """
+    """Evaluate `methods` (names of :data:`METHODS`) on every choice of representative and
+    every full task (or `tasks`). `limit` keeps only every k-th choice (a quick look; the
+    reported tables use all)."""
     data = io.load_table_setting(data_dir)
     classes = tuple(data.classes)
-    truth = data.ground_truth[TASK].labels(classes)
+    truths = gripper_labels.all_truth(data)
+    tasks = sorted(truths) if tasks is None else list(tasks)
     stems = {c: sorted(data.subtasks_of(c)) for c in classes}
     choices = list(itertools.product(*(stems[c] for c in classes)))
-    tune = frozenset(
-        ch for ch in choices
-        if ch[classes.index("napkin")] in stems["napkin"][:2] and ch[classes.index("fork")] in stems["fork"][:2]
-    )
     if limit:
         choices = choices[::limit]
     out = []
     for name in methods:
-        chans, prep, metric, mode = METHODS[name]
-        demo, subs = _inputs(data, chans, prep)
-        overall, per_class = {}, {}
-        t0 = time.perf_counter()
-        for ch in choices:
-            seg = segment(demo, {c: subs[s] for c, s in zip(classes, ch)}, metric=metric, mode=mode)
-            rep = evaluate.accuracy(seg.labels, truth, classes)
-            overall[ch] = rep.overall
-            per_class[ch] = tuple(rep.per_class[c] for c in classes)
-        per_call = (time.perf_counter() - t0) / len(choices)
-        every = segment(demo, {c: [subs[s] for s in stems[c]] for c in classes}, metric=metric, mode=mode)
-        all_demos = evaluate.accuracy(every.labels, truth, classes).overall
-        out.append(ChoiceResult(name, overall, per_class, all_demos, tune, per_call, classes))
+        chans, prep, metric, mode, features = METHODS[name]
+        for task in tasks:
+            truth = truths[task].labels(classes)
+            demo, subs = _inputs(data, task, chans, prep)
+            kw = dict(metric=metric, mode=mode) if features is None else dict(metric=metric, mode=mode, features=features)
+            overall, per_class = {}, {}
+            t0 = time.perf_counter()
+            for ch in choices:
+                seg = segment(demo, {c: subs[s] for c, s in zip(classes, ch)}, **kw)
+                rep = evaluate.accuracy(seg.labels, truth, classes)
+                overall[ch] = rep.overall
+                per_class[ch] = tuple(rep.per_class[c] for c in classes)
+            per_call = (time.perf_counter() - t0) / len(choices)
+            every = segment(demo, {c: [subs[s] for s in stems[c]] for c in classes}, **kw)
+            all_demos = evaluate.accuracy(every.labels, truth, classes).overall
+            out.append(ChoiceResult(name, task, overall, per_class, all_demos, per_call, classes))
         if progress:
-            progress(format_table(out[-1:], header=False))
+            progress(format_table([r for r in out if r.method == name], header=False))
     return out
 
 
+def _by_method(results: Sequence[ChoiceResult]) -> Dict[str, List[ChoiceResult]]:
+    groups: Dict[str, List[ChoiceResult]] = {}
+    for r in results:
+        groups.setdefault(r.method, []).append(r)
+    return groups
+
+
+def held_out(rows: Sequence[ChoiceResult]) -> Tuple[float, float]:
+    """(all demos, one demo mean) in percent, averaged over the tasks not chosen on."""
+    held = [r for r in rows if r.task != CHOSEN_ON] or list(rows)
+    return float(np.mean([100 * r.all_demos for r in held])), float(np.mean([r.summary()[0] for r in held]))
+
+
 def format_table(results: Sequence[ChoiceResult], header: bool = True) -> str:
-    """Markdown table: mean / min / max overall accuracy (%) over all, tune and held-out
-    choices, all demonstrations together, per-class means, time per call."""
+    """Markdown table, a row per method: per full task "all demos · one demo mean / min"
+    (overall accuracy in %), then the mean over the tasks not chosen on, then ms per call."""
+    groups = _by_method(results)
+    tasks = [r.task for r in next(iter(groups.values()), [])]
     lines = []
     if header:
-        cls = " / ".join(results[0].classes) if results else ""
+        cols = " | ".join(t.rsplit("_", 1)[-1] + (" (chosen on)" if t == CHOSEN_ON else "") for t in tasks)
         lines += [
-            f"| method | all: mean / min / max | tune (256) | held-out (768) | all demos | per class ({cls}) | ms/call |",
-            "|---|---|---|---|---|---|---|",
+            f"| method | {cols} | held-out mean: all demos / one demo | ms/call |",
+            "|---|" + "---|" * len(tasks) + "---|---|",
         ]
-    for r in results:
-        cells = []
-        for part in ("all", "tune", "held"):
-            keys = [k for k in r.overall if part == "all" or (k in r.tune) == (part == "tune")]
-            cells.append("%.1f / %.1f / %.1f" % r.summary(part) if keys else "-")
-        pc = " ".join("%.1f" % v for v in r.class_means())
-        lines.append(f"| {r.method} | {cells[0]} | {cells[1]} | {cells[2]} | {100 * r.all_demos:.1f} | {pc} | {1e3 * r.seconds_per_call:.2f} |")
+    for name, rows in groups.items():
+        cells = ["%.1f · %.1f / %.1f" % (100 * r.all_demos, r.summary()[0], r.summary()[1]) for r in rows]
+        ha, ho = held_out(rows)
+        ms = 1e3 * float(np.mean([r.seconds_per_call for r in rows]))
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | **{ha:.1f} / {ho:.1f}** | {ms:.2f} |")
     return "\n".join(lines)
 
 
 def figure(results: Sequence[ChoiceResult], path) -> str:
-    """Histogram of overall accuracy over the choices, one panel per method."""
+    """Histogram of overall accuracy over the choices and tasks, one panel per method."""
     from ..plot import _mpl, _new_figure, save
 
     _mpl()
-    fig = _new_figure(None, (7.0, 1.5 * len(results) + 0.6))
+    groups = _by_method(results)
+    fig = _new_figure(None, (7.0, 1.5 * len(groups) + 0.6))
     bins = np.linspace(0, 100, 51)
-    for i, r in enumerate(results):
-        ax = fig.add_subplot(len(results), 1, i + 1)
-        v = 100 * np.array(list(r.overall.values()))
-        ax.hist(v, bins=bins, color="#4477aa" if r.method.startswith("pfcs") else "#cc6677")
-        mean, lo, hi = r.summary("all")
-        ax.set_title(f"{r.method}: mean {mean:.1f}%, min {lo:.1f}%, max {hi:.1f}%", fontsize=8, loc="left")
+    for i, (name, rows) in enumerate(groups.items()):
+        ax = fig.add_subplot(len(groups), 1, i + 1)
+        held = [r for r in rows if r.task != CHOSEN_ON] or rows
+        v = 100 * np.concatenate([list(r.overall.values()) for r in held])
+        ax.hist(v, bins=bins, color="#4477aa" if name.startswith("pfcs") else "#cc6677")
+        ax.set_title(f"{name}: held-out tasks, mean {v.mean():.1f}%, min {v.min():.1f}%", fontsize=8, loc="left")
         ax.set_yticks([])
         ax.tick_params(labelsize=7)
-        if i < len(results) - 1:
+        if i < len(groups) - 1:
             ax.set_xticklabels([])
-    ax.set_xlabel(f"overall accuracy (%) over the {len(results[0].overall)} choices of representative", fontsize=8)
+    ax.set_xlabel("overall accuracy (%), one demonstration per class, every choice, the tasks not chosen on", fontsize=8)
     fig.tight_layout()
     save(fig, path)
     return str(path)
 
 
 def to_dict(results: Sequence[ChoiceResult]) -> dict:
-    """JSON-ready numbers of every result."""
-    return {
-        r.method: {
-            "all": r.summary("all"), "tune": r.summary("tune"), "held": r.summary("held"),
-            "all_demos": r.all_demos, "per_class": dict(zip(r.classes, r.class_means())),
-            "seconds_per_call": r.seconds_per_call,
+    """JSON-ready numbers of every result: method -> task -> figures."""
+    out: dict = {}
+    for r in results:
+        mean, lo, hi = r.summary()
+        out.setdefault(r.method, {})[r.task] = {
+            "one_demo": {"mean": mean, "min": lo, "max": hi}, "all_demos": 100 * r.all_demos,
+            "per_class": dict(zip(r.classes, r.class_means())), "seconds_per_call": r.seconds_per_call,
+            "chosen_on": r.task == CHOSEN_ON,
         }
-        for r in results
-    }
+    return out
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

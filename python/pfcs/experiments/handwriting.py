@@ -594,7 +594,9 @@ def _speed_segment(demo: np.ndarray, templates: Dict[str, Any], m: SpeedMethod) 
     array, or a list of arrays, per name), then :func:`pfcs.segment`."""
     f = _velocity if m.features == "velocity" else (lambda X: X)
     Y = {k: [f(v) for v in vs] if isinstance(vs, list) else f(vs) for k, vs in templates.items()}
-    return segment(f(demo), Y, metric=m.metric, mode=m.mode)
+    # The method's own features, compared as given (not the warp default's choice).
+    extra = {"features": "raw"} if m.metric == "warp" else {}
+    return segment(f(demo), Y, metric=m.metric, mode=m.mode, **extra)
 
 
 @dataclass(frozen=True, eq=False)
