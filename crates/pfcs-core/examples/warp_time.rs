@@ -27,7 +27,11 @@ fn main() {
     let ys: Vec<Array2<f64>> = args[3..].iter().map(|p| read(p)).collect();
     let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
     let classes: Vec<usize> = (0..views.len()).collect();
-    let w = Warper { occurrence, stride };
+    let w = Warper {
+        occurrence,
+        stride,
+        ..Default::default()
+    };
     let mut times = Vec::new();
     for _ in 0..7 {
         let t0 = Instant::now();

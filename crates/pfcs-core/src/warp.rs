@@ -15,12 +15,30 @@
 //!
 //! [`Occurrence::Once`] adds the premise of the paper's gaps mode (the task is made of the
 //! given sub-tasks): every class occurs exactly once. It is exact, by a dynamic programme
-//! over the subsets of classes used so far (`2^C` chain states).
+//! over the subsets of classes used so far (`2^C` chain states). [`Occurrence::Subset`] is
+//! the same programme accepting every non-empty final subset: each class at most once, the
+//! library may hold templates the task does not use (they take no samples).
+//!
+//! A known order ([`Warper::order`]) makes the chain states positions in that order (`C + 1`
+//! states, linear in `C`): with `Once` every class of the order in turn, with `Subset` each
+//! at most once in that order, a class entered from the best end of any earlier position
+//! (a running minimum over the states, so still linear). Exact for any number of classes.
+//!
+//! Above [`MAX_ONCE_CLASSES`] classes with the order unknown, `2^C` states are out of reach
+//! and the chain is found by Lagrangian relaxation (module `relax`): the repeat chain with a
+//! per-class entry price, the prices moved by subgradient steps towards "each class once",
+//! every relaxed chain repaired into a feasible one by the known-order programme along the
+//! order it suggests. Polynomial (a fixed number of linear passes), a lower bound comes for
+//! free, and it stops as soon as a feasible chain meets that bound (then it is optimal:
+//! this is the common case of templates that match their sub-tasks, where the unconstrained
+//! chain already uses every class once). See `relax.rs` for why not a beam.
 
 use ndarray::{Array2, ArrayView2, Axis};
 
 use crate::error::{Error, Input, Result};
 use crate::segment::check_subtask_values;
+
+mod relax;
 
 /// How often each class may occur in the chain.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -30,17 +48,21 @@ pub enum Occurrence {
     /// Every class exactly once, in any order.
     #[default]
     Once,
+    /// Every class at most once, in any order; classes not used take no samples (a library
+    /// of sub-tasks, some of which the task does not contain).
+    Subset,
 }
 
 impl Occurrence {
     /// The names [`Occurrence::from_name`] accepts.
-    pub const NAMES: &'static [&'static str] = &["once", "repeat"];
+    pub const NAMES: &'static [&'static str] = &["once", "repeat", "subset"];
 
-    /// Parses "once" or "repeat" (any case).
+    /// Parses "once", "repeat" or "subset" (any case).
     pub fn from_name(name: &str) -> Result<Self> {
         match name.to_ascii_lowercase().as_str() {
             "once" => Ok(Occurrence::Once),
             "repeat" => Ok(Occurrence::Repeat),
+            "subset" => Ok(Occurrence::Subset),
             _ => Err(Error::UnknownName {
                 kind: "occurrence",
                 given: name.to_string(),
@@ -57,7 +79,8 @@ impl std::str::FromStr for Occurrence {
     }
 }
 
-/// Most classes [`Occurrence::Once`] handles: its chain has `2^C` states.
+/// Most classes [`Occurrence::Once`] and [`Occurrence::Subset`] solve exactly with the order
+/// unknown (their chain has `2^C` states); above, by Lagrangian relaxation.
 pub const MAX_ONCE_CLASSES: usize = 12;
 
 /// Frames a template is reduced to, at least, by the automatic stride (see [`auto_stride`]).
@@ -96,13 +119,20 @@ impl WarpSegment {
 }
 
 /// Warped segmentation of a demonstration by templates of known classes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Warper {
     /// How often each class may occur.
     pub occurrence: Occurrence,
     /// Samples averaged into one before warping (demonstration and templates alike);
     /// `0` chooses [`auto_stride`].
     pub stride: usize,
+    /// The order the classes are performed in, if known (class indices, each at most once;
+    /// with [`Occurrence::Once`] every class). Not with [`Occurrence::Repeat`].
+    pub order: Option<Vec<usize>>,
+    /// Most classes solved by the exact `2^C` programme when the order is unknown (at most
+    /// [`MAX_ONCE_CLASSES`], the default); above, Lagrangian relaxation. Lowered only to
+    /// compare the two.
+    pub exact_classes: usize,
 }
 
 impl Default for Warper {
@@ -110,6 +140,8 @@ impl Default for Warper {
         Warper {
             occurrence: Occurrence::Once,
             stride: 0,
+            order: None,
+            exact_classes: MAX_ONCE_CLASSES,
         }
     }
 }
@@ -149,7 +181,8 @@ impl Warper {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
-        let n_classes = check(self.occurrence, demo, templates, classes)?;
+        let n_classes = check(demo, templates, classes)?;
+        check_order(self.occurrence, self.order.as_deref(), n_classes)?;
         let s = if self.stride == 0 {
             auto_stride(templates)
         } else {
@@ -158,10 +191,20 @@ impl Warper {
         let x = block_mean(demo, s);
         let ys: Vec<Array2<f64>> = templates.iter().map(|y| block_mean(*y, s)).collect();
         let yv: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
-        let chain = Chain::of(self.occurrence, &yv, classes, n_classes);
-        let found = chain
-            .run(x.view())
-            .ok_or_else(|| no_alignment(demo.nrows(), s))?;
+        let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
+        let found = match (&self.order, self.occurrence) {
+            (Some(order), occurrence) => {
+                Chain::ordered(occurrence, &yv, classes, order).run(x.view())
+            }
+            (None, Occurrence::Repeat) => {
+                Chain::of(Occurrence::Repeat, &yv, classes, n_classes).run(x.view())
+            }
+            (None, occurrence) if exact => {
+                Chain::of(occurrence, &yv, classes, n_classes).run(x.view())
+            }
+            (None, occurrence) => relax::search(occurrence, x.view(), &yv, classes, n_classes),
+        }
+        .ok_or_else(|| no_alignment(demo.nrows(), s))?;
         let t = demo.nrows();
         Ok(found
             .into_iter()
@@ -193,13 +236,54 @@ fn no_alignment(t: usize, s: usize) -> Error {
     ))
 }
 
+/// A known order: only with `Once` (every class) or `Subset`, each class at most once.
+fn check_order(occurrence: Occurrence, order: Option<&[usize]>, n_classes: usize) -> Result<()> {
+    let Some(order) = order else {
+        return Ok(());
+    };
+    let fail = |msg: String| Err(Error::ShapeMismatch(msg));
+    if occurrence == Occurrence::Repeat {
+        return fail(
+            "a known order applies to occurrence 'once' or 'subset'; with 'repeat' a class may \
+             occur any number of times, so there is no order of classes to follow; drop the \
+             order or use 'once' / 'subset'"
+                .into(),
+        );
+    }
+    if order.is_empty() {
+        return fail("the order is empty; list the classes in the order they are performed".into());
+    }
+    let mut seen = vec![false; n_classes];
+    for &c in order {
+        if c >= n_classes {
+            return fail(format!(
+                "class {c} in the order does not exist (the classes are 0..{n_classes})"
+            ));
+        }
+        if std::mem::replace(&mut seen[c], true) {
+            return fail(format!(
+                "class {c} appears twice in the order; each class occurs at most once"
+            ));
+        }
+    }
+    if occurrence == Occurrence::Once {
+        let missing: Vec<String> = (0..n_classes)
+            .filter(|&c| !seen[c])
+            .map(|c| c.to_string())
+            .collect();
+        if !missing.is_empty() {
+            return fail(format!(
+                "occurrence 'once' uses every class exactly once, so the order must list all \
+                 {n_classes} classes; missing: {}; use occurrence 'subset' to leave classes out",
+                missing.join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Shapes, classes and values; returns the number of classes.
-fn check(
-    occurrence: Occurrence,
-    demo: ArrayView2<f64>,
-    templates: &[ArrayView2<f64>],
-    classes: &[usize],
-) -> Result<usize> {
+fn check(demo: ArrayView2<f64>, templates: &[ArrayView2<f64>], classes: &[usize]) -> Result<usize> {
     let (t, d) = demo.dim();
     if t == 0 {
         return Err(Error::EmptyDemo);
@@ -238,12 +322,6 @@ fn check(
     if let Some(c) = (0..n_classes).find(|c| !classes.contains(c)) {
         return Err(Error::ShapeMismatch(format!(
             "class {c} has no template; number the classes 0..{n_classes} without gaps"
-        )));
-    }
-    if occurrence == Occurrence::Once && n_classes > MAX_ONCE_CLASSES {
-        return Err(Error::ShapeMismatch(format!(
-            "occurrence 'once' handles at most {MAX_ONCE_CLASSES} classes (its chain has 2^C \
-             states), got {n_classes}; use occurrence 'repeat'"
         )));
     }
     // The finiteness scans also give the largest |value|: no second pass over the data.
@@ -344,15 +422,20 @@ struct Row {
     template: usize,
     /// Offset of its frames in the concatenated state vectors.
     offset: usize,
+    /// Added to the cost of entering it (the relaxation's price of its class; else 0).
+    penalty: f64,
 }
 
 /// A chain of templates: which template may follow which (through chain states), the
-/// states a chain may start in (0) and must end in (`accept`).
+/// states a chain may start in (0) and may end in (`accept`, the best of them is taken).
 struct Chain {
     frames: Frames,
     rows: Vec<Row>,
     states: usize,
-    accept: usize,
+    accept: Vec<usize>,
+    /// A row leaving state `from` is entered from the best chain ending in any state
+    /// `<= from` (a running minimum over the states: a known order with skips).
+    prefix: bool,
 }
 
 impl Chain {
@@ -361,7 +444,7 @@ impl Chain {
         ys: &[ArrayView2<f64>],
         moves: &[(usize, usize, usize)],
         states: usize,
-        accept: usize,
+        accept: Vec<usize>,
     ) -> Self {
         let frames = Frames::new(ys);
         let mut offset = 0;
@@ -373,6 +456,7 @@ impl Chain {
                     to,
                     template,
                     offset,
+                    penalty: 0.0,
                 };
                 offset += frames.lens[template];
                 row
@@ -383,6 +467,7 @@ impl Chain {
             rows,
             states,
             accept,
+            prefix: false,
         }
     }
 
@@ -396,7 +481,7 @@ impl Chain {
         let mut moves = Vec::new();
         match occurrence {
             Occurrence::Repeat => moves.extend((0..ys.len()).map(|j| (0, 0, j))),
-            Occurrence::Once => {
+            Occurrence::Once | Occurrence::Subset => {
                 for from in 0..1usize << n_classes {
                     for (j, &c) in classes.iter().enumerate() {
                         if from & (1 << c) == 0 {
@@ -407,16 +492,78 @@ impl Chain {
             }
         }
         let (states, accept) = match occurrence {
-            Occurrence::Repeat => (1, 0),
-            Occurrence::Once => (1 << n_classes, (1 << n_classes) - 1),
+            Occurrence::Repeat => (1, vec![0]),
+            Occurrence::Once => (1 << n_classes, vec![(1 << n_classes) - 1]),
+            Occurrence::Subset => (1 << n_classes, (1..1 << n_classes).collect()),
         };
         Chain::new(ys, &moves, states, accept)
+    }
+
+    /// The classes in `order` (each at most once; checked by `check_order`): state `p` is
+    /// "positions `< p` done". `Once` takes every position in turn; `Subset` may skip any,
+    /// a row of position `p` being entered from the best chain in any state `<= p`.
+    fn ordered(
+        occurrence: Occurrence,
+        ys: &[ArrayView2<f64>],
+        classes: &[usize],
+        order: &[usize],
+    ) -> Self {
+        let mut moves = Vec::new();
+        for (p, &c) in order.iter().enumerate() {
+            moves.extend(
+                (0..ys.len())
+                    .filter(|&j| classes[j] == c)
+                    .map(|j| (p, p + 1, j)),
+            );
+        }
+        let n = order.len();
+        let subset = occurrence == Occurrence::Subset;
+        let accept = if subset { (1..=n).collect() } else { vec![n] };
+        let mut chain = Chain::new(ys, &moves, n + 1, accept);
+        chain.prefix = subset;
+        chain
+    }
+
+    /// The repeat chain with a price on entering each class (`price[class]`).
+    fn priced(ys: &[ArrayView2<f64>], classes: &[usize], price: &[f64]) -> Self {
+        let moves: Vec<_> = (0..ys.len()).map(|j| (0, 0, j)).collect();
+        let mut chain = Chain::new(ys, &moves, 1, vec![0]);
+        for row in &mut chain.rows {
+            row.penalty = price[classes[row.template]];
+        }
+        chain
     }
 
     /// Exactly one of the templates, aligned to all of the input.
     fn single(ys: &[ArrayView2<f64>]) -> Self {
         let moves: Vec<_> = (0..ys.len()).map(|j| (0, 1, j)).collect();
-        Chain::new(ys, &moves, 2, 1)
+        Chain::new(ys, &moves, 2, vec![1])
+    }
+
+    /// The accepting state with the least cost at the last sample (the first of equals),
+    /// and that cost.
+    fn best_accept(&self, end_cost: &[f64], t: usize) -> (usize, f64) {
+        let last = &end_cost[(t - 1) * self.states..];
+        self.accept
+            .iter()
+            .fold((self.accept[0], f64::INFINITY), |(bs, bc), &s| {
+                if last[s] < bc {
+                    (s, last[s])
+                } else {
+                    (bs, bc)
+                }
+            })
+    }
+
+    /// Per sample and state, the least end cost over the states `<= ` it.
+    fn running_min(&self, end_cost: &[f64]) -> Vec<f64> {
+        let mut pre = end_cost.to_vec();
+        for k in pre.chunks_mut(self.states) {
+            for q in 1..k.len() {
+                k[q] = k[q].min(k[q - 1]);
+            }
+        }
+        pre
     }
 
     /// The cost of the best chain over `x` (`inf` if none reaches the end).
@@ -424,7 +571,7 @@ impl Chain {
         let x = x.as_standard_layout();
         let xs = x.as_slice().expect("standard layout");
         let (end_cost, _) = self.forward(xs, x.ncols());
-        end_cost[(x.nrows() - 1) * self.states + self.accept]
+        self.best_accept(&end_cost, x.nrows()).1
     }
 
     /// The forward pass over `xs` (row-major, `d` columns): per sample and chain state, the
@@ -459,14 +606,25 @@ impl Chain {
         let mut end_cost = vec![inf; t * states];
         let mut end_row = vec![usize::MAX; t * states];
         let mut alive = vec![false; self.rows.len()];
+        // The running minimum of the previous sample's end costs (prefix chains only).
+        let mut pre = vec![inf; if self.prefix { states } else { 0 }];
         for k in 0..t {
             self.frames.distances(&xs[k * d..(k + 1) * d], &mut dist);
+            if self.prefix && k > 0 {
+                let prev = &end_cost[(k - 1) * states..k * states];
+                let mut m = inf;
+                for (p, &e) in pre.iter_mut().zip(prev) {
+                    m = m.min(e);
+                    *p = m;
+                }
+            }
             for (r, row) in self.rows.iter().enumerate() {
                 let entry = match k {
-                    0 if row.from == 0 => 0.0,
+                    0 if row.from == 0 || self.prefix => 0.0,
                     0 => inf,
+                    _ if self.prefix => pre[row.from],
                     _ => end_cost[(k - 1) * states + row.from],
-                };
+                } + row.penalty;
                 // A row nothing has entered yet is all infinite: skip it until it is.
                 if !alive[r] {
                     if entry == inf {
@@ -497,32 +655,45 @@ impl Chain {
         let (t, d, states) = (x.nrows(), x.ncols(), self.states);
         let (end_cost, end_row) = self.forward(xs, d);
         let inf = f64::INFINITY;
+        // What a row leaving state f is entered from: that state's end cost, or for prefix
+        // chains the running minimum over the states <= f.
+        let pre = if self.prefix {
+            self.running_min(&end_cost)
+        } else {
+            Vec::new()
+        };
+        let source = if self.prefix { &pre } else { &end_cost };
         // floor[a * states + f]: the least cost of a chain in state f ending before sample a
         // (0 for the empty chain): a lower bound of `before(a')` for every a' <= a.
         let mut floor = vec![inf; (t + 1) * states];
         floor[0] = 0.0;
+        if self.prefix {
+            floor[..states].fill(0.0);
+        }
         for a in 1..=t {
             for f in 0..states {
                 floor[a * states + f] =
-                    floor[(a - 1) * states + f].min(end_cost[(a - 1) * states + f]);
+                    floor[(a - 1) * states + f].min(source[(a - 1) * states + f]);
             }
         }
-        // Back-track from the accepting state at the last sample.
+        // Back-track from the best accepting state at the last sample.
         let mut segs = Vec::new();
-        let (mut k, mut state) = (t, self.accept);
+        let (mut k, mut state) = (t, self.best_accept(&end_cost, t).0);
         while k > 0 {
             let e = (k - 1) * states + state;
             let r = end_row[e];
             if r == usize::MAX {
                 return None;
             }
-            let from = self.rows[r].from;
-            let before = |a: usize| match a {
-                0 if from == 0 => 0.0,
-                0 => inf,
-                _ => end_cost[(a - 1) * states + from],
+            let (from, penalty) = (self.rows[r].from, self.rows[r].penalty);
+            let before = |a: usize| {
+                (match a {
+                    0 if from == 0 || self.prefix => 0.0,
+                    0 => inf,
+                    _ => source[(a - 1) * states + from],
+                }) + penalty
             };
-            let lower = |a: usize| floor[a * states + from];
+            let lower = |a: usize| floor[a * states + from] + penalty;
             let a = self.start_of(
                 xs,
                 d,
@@ -533,7 +704,16 @@ impl Chain {
                 &lower,
             );
             segs.push((self.rows[r].template, a, k, end_cost[e] - before(a)));
-            state = from;
+            state = match a {
+                _ if !self.prefix => from,
+                0 => 0,
+                // The state the running minimum came from (the first of equals).
+                _ => {
+                    let ends = &end_cost[(a - 1) * states..][..=from];
+                    let m = source[(a - 1) * states + from];
+                    ends.iter().position(|&c| c == m).unwrap_or(0)
+                }
+            };
             k = a;
         }
         (state == 0).then(|| {
@@ -639,6 +819,7 @@ mod tests {
             let w = Warper {
                 occurrence: occ,
                 stride: 1,
+                ..Default::default()
             };
             let segs = w
                 .segment(demo.view(), &[down.view(), up.view()], &[0, 1])
@@ -658,10 +839,12 @@ mod tests {
         let rep = Warper {
             occurrence: Occurrence::Repeat,
             stride: 1,
+            ..Default::default()
         };
         let once = Warper {
             occurrence: Occurrence::Once,
             stride: 1,
+            ..Default::default()
         };
         let classes = |w: &Warper| -> Vec<usize> {
             w.segment(demo.view(), &[a.view(), b.view()], &[0, 1])
@@ -684,6 +867,7 @@ mod tests {
         let w = Warper {
             occurrence: Occurrence::Once,
             stride: 1,
+            ..Default::default()
         };
         let segs = w
             .segment(demo.view(), &[a.view(), b.view()], &[0, 1])
@@ -709,6 +893,7 @@ mod tests {
         let w = Warper {
             occurrence: Occurrence::Once,
             stride: 0,
+            ..Default::default()
         };
         let segs = w
             .segment(demo.view(), &[up.view(), down.view()], &[0, 1])
@@ -742,8 +927,16 @@ mod tests {
             .collect();
         let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
         let xs = demo.as_slice().unwrap();
-        for occ in [Occurrence::Once, Occurrence::Repeat] {
-            let chain = Chain::of(occ, &views, &[0, 1, 2, 0], 3);
+        let cls = [0, 1, 2, 0];
+        let chains = [
+            Chain::of(Occurrence::Once, &views, &cls, 3),
+            Chain::of(Occurrence::Repeat, &views, &cls, 3),
+            Chain::of(Occurrence::Subset, &views, &cls, 3),
+            Chain::ordered(Occurrence::Subset, &views, &cls, &[2, 0, 1]),
+            Chain::ordered(Occurrence::Once, &views, &cls, &[1, 2, 0]),
+            Chain::priced(&views, &cls, &[0.5, 0.0, 2.0]),
+        ];
+        for chain in &chains {
             let (fast, fast_rows) = chain.forward(xs, 3);
             let (portable, portable_rows) = chain.forward_portable(xs, 3);
             assert_eq!(fast_rows, portable_rows);
@@ -765,6 +958,7 @@ mod tests {
         let w = Warper {
             occurrence: Occurrence::Once,
             stride: 1,
+            ..Default::default()
         };
         let short = ramp(0.0, 1.0, 3);
         assert!(w.segment(short.view(), &[a.view()], &[0]).is_err());
@@ -779,5 +973,255 @@ mod tests {
         assert!(w.segment(a.view(), &[], &[]).is_err());
         assert_eq!(Occurrence::from_name("ONCE").unwrap(), Occurrence::Once);
         assert!(Occurrence::from_name("twice").is_err());
+    }
+
+    /// A deterministic random walk, `n x d`.
+    fn walk(seed: u64, n: usize, d: usize) -> Array2<f64> {
+        let mut state = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut out = Array2::zeros((n, d));
+        for k in 0..n {
+            for c in 0..d {
+                out[[k, c]] = if k == 0 { 0.0 } else { out[[k - 1, c]] } + next();
+            }
+        }
+        out
+    }
+
+    fn total(segs: &[WarpSegment]) -> f64 {
+        segs.iter().map(|s| s.cost).sum()
+    }
+
+    fn warper(occurrence: Occurrence, order: Option<Vec<usize>>) -> Warper {
+        Warper {
+            occurrence,
+            stride: 1,
+            order,
+            ..Default::default()
+        }
+    }
+
+    /// Every permutation of `0..n`.
+    fn permutations(n: usize) -> Vec<Vec<usize>> {
+        if n == 0 {
+            return vec![vec![]];
+        }
+        let mut out = Vec::new();
+        for p in permutations(n - 1) {
+            for i in 0..=p.len() {
+                let mut q = p.clone();
+                q.insert(i, n - 1);
+                out.push(q);
+            }
+        }
+        out
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-12)
+    }
+
+    #[test]
+    fn subset_leaves_unused_templates_out() {
+        let up = ramp(0.0, 1.0, 20);
+        let down = ramp(1.0, 0.0, 20);
+        let far = ramp(5.0, 6.0, 20);
+        let demo = concat(&[&ramp(0.0, 1.0, 25), &ramp(1.0, 0.0, 18)]);
+        let ys = [far.view(), up.view(), down.view()];
+        for order in [None, Some(vec![0, 1, 2]), Some(vec![1, 2])] {
+            let segs = warper(Occurrence::Subset, order.clone())
+                .segment(demo.view(), &ys, &[0, 1, 2])
+                .unwrap();
+            let got: Vec<_> = segs.iter().map(|s| (s.class, s.start, s.stop)).collect();
+            assert_eq!(got, vec![(1, 0, 25), (2, 25, 43)], "{order:?}");
+        }
+        // "once" has to fit the far template in somewhere: a worse chain.
+        let once = warper(Occurrence::Once, None)
+            .segment(demo.view(), &ys, &[0, 1, 2])
+            .unwrap();
+        assert_eq!(once.len(), 3);
+    }
+
+    #[test]
+    fn subset_is_the_best_once_chain_over_the_subsets_of_classes() {
+        for seed in 0..6 {
+            let demo = walk(seed, 40, 2);
+            let ys: Vec<Array2<f64>> = (0..4)
+                .map(|j| walk(100 + seed * 7 + j, 6 + j as usize * 3, 2))
+                .collect();
+            let classes = [0, 1, 2, 1];
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let subset = total(
+                &warper(Occurrence::Subset, None)
+                    .segment(demo.view(), &views, &classes)
+                    .unwrap(),
+            );
+            let mut best = f64::INFINITY;
+            for mask in 1..8usize {
+                let keep: Vec<usize> = (0..4).filter(|&j| mask & (1 << classes[j]) != 0).collect();
+                let used: Vec<usize> = (0..3).filter(|c| mask & (1 << c) != 0).collect();
+                let vs: Vec<_> = keep.iter().map(|&j| views[j]).collect();
+                let cs: Vec<usize> = keep
+                    .iter()
+                    .map(|&j| used.iter().position(|&c| c == classes[j]).unwrap())
+                    .collect();
+                if let Ok(segs) = warper(Occurrence::Once, None).segment(demo.view(), &vs, &cs) {
+                    best = best.min(total(&segs));
+                }
+            }
+            assert!(close(subset, best), "seed {seed}: {subset} vs {best}");
+        }
+    }
+
+    #[test]
+    fn known_order_is_followed_and_the_best_order_is_the_unknown_optimum() {
+        for seed in 0..5 {
+            let demo = walk(seed, 45, 2);
+            let ys: Vec<Array2<f64>> = (0..3)
+                .map(|j| walk(50 + seed * 5 + j, 7 + 2 * j as usize, 2))
+                .collect();
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let classes = [0, 1, 2];
+            for occ in [Occurrence::Once, Occurrence::Subset] {
+                let free = total(
+                    &warper(occ, None)
+                        .segment(demo.view(), &views, &classes)
+                        .unwrap(),
+                );
+                let mut best = f64::INFINITY;
+                for order in permutations(3) {
+                    let segs = warper(occ, Some(order.clone()))
+                        .segment(demo.view(), &views, &classes)
+                        .unwrap();
+                    let got: Vec<usize> = segs.iter().map(|s| s.class).collect();
+                    // The chain's classes are the order (once) or a subsequence of it (subset).
+                    let mut it = order.iter();
+                    assert!(
+                        got.iter().all(|c| it.any(|o| o == c)),
+                        "{got:?} not in {order:?}"
+                    );
+                    if occ == Occurrence::Once {
+                        assert_eq!(got, order);
+                    }
+                    assert!(total(&segs) >= free * (1.0 - 1e-12));
+                    best = best.min(total(&segs));
+                }
+                assert!(close(best, free), "{occ:?} seed {seed}: {best} vs {free}");
+                // A one-class order with subset: that class alone over everything.
+                let one = warper(Occurrence::Subset, Some(vec![2]))
+                    .segment(demo.view(), &views, &classes)
+                    .unwrap();
+                assert!(one.len() == 1 && one[0].class == 2);
+                assert!(close(one[0].cost, best_single(demo.view(), &[views[2]])));
+            }
+        }
+    }
+
+    #[test]
+    fn the_relaxation_is_feasible_and_exact_where_the_chain_is_clear() {
+        // Clear: each template is a piece of the demonstration.
+        let demo = walk(3, 240, 3);
+        let cuts = [
+            (0, 40),
+            (40, 75),
+            (75, 130),
+            (130, 160),
+            (160, 200),
+            (200, 240),
+        ];
+        let mut ys: Vec<Array2<f64>> = cuts
+            .iter()
+            .map(|&(a, b)| demo.slice(ndarray::s![a..b, ..]).to_owned())
+            .collect();
+        ys.push(walk(99, 30, 3) + 10.0); // not in the demonstration
+        let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+        let classes: Vec<usize> = (0..7).collect();
+        let exact = warper(Occurrence::Subset, None)
+            .segment(demo.view(), &views, &classes)
+            .unwrap();
+        let relaxed = Warper {
+            exact_classes: 0,
+            ..warper(Occurrence::Subset, None)
+        }
+        .segment(demo.view(), &views, &classes)
+        .unwrap();
+        assert_eq!(exact, relaxed);
+        let got: Vec<usize> = relaxed.iter().map(|s| s.class).collect();
+        assert_eq!(got, vec![0, 1, 2, 3, 4, 5]);
+        // Random (unclear) chains: feasible, never below the exact optimum.
+        for seed in 0..8 {
+            let demo = walk(seed, 60, 2);
+            let ys: Vec<Array2<f64>> = (0..6)
+                .map(|j| walk(1000 + 13 * seed + j, 5 + (j as usize % 3) * 3, 2))
+                .collect();
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let classes = [0, 1, 2, 3, 4, 5];
+            for occ in [Occurrence::Once, Occurrence::Subset] {
+                let exact = total(
+                    &warper(occ, None)
+                        .segment(demo.view(), &views, &classes)
+                        .unwrap(),
+                );
+                let approx = Warper {
+                    exact_classes: 0,
+                    ..warper(occ, None)
+                }
+                .segment(demo.view(), &views, &classes)
+                .unwrap();
+                let mut used: Vec<usize> = approx.iter().map(|s| s.class).collect();
+                used.sort();
+                let n = used.len();
+                used.dedup();
+                assert_eq!(used.len(), n, "a class twice");
+                if occ == Occurrence::Once {
+                    assert_eq!(n, 6);
+                }
+                assert!(total(&approx) >= exact * (1.0 - 1e-12), "{occ:?} {seed}");
+                assert_eq!(approx[0].start, 0);
+                assert_eq!(approx.last().unwrap().stop, 60);
+            }
+        }
+    }
+
+    #[test]
+    fn fifty_classes_run_with_and_without_an_order() {
+        let demo = walk(5, 600, 3);
+        let ys: Vec<Array2<f64>> = (0..50)
+            .map(|j| demo.slice(ndarray::s![12 * j..12 * j + 12, ..]).to_owned())
+            .collect();
+        let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+        let classes: Vec<usize> = (0..50).collect();
+        for occ in [Occurrence::Once, Occurrence::Subset] {
+            for order in [None, Some(classes.clone())] {
+                let segs = warper(occ, order)
+                    .segment(demo.view(), &views, &classes)
+                    .unwrap();
+                let got: Vec<usize> = segs.iter().map(|s| s.class).collect();
+                assert_eq!(got, classes, "{occ:?}");
+                assert!(total(&segs) < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_order_is_an_error() {
+        let a = ramp(0.0, 1.0, 10);
+        let ys = [a.view(), a.view(), a.view()];
+        let demo = concat(&[&a, &a, &a]);
+        let run =
+            |occ, order: Vec<usize>| warper(occ, Some(order)).segment(demo.view(), &ys, &[0, 1, 2]);
+        let msg = |r: Result<Vec<WarpSegment>>| r.unwrap_err().to_string();
+        assert!(msg(run(Occurrence::Repeat, vec![0, 1, 2])).contains("'repeat'"));
+        assert!(msg(run(Occurrence::Once, vec![0, 1])).contains("missing: 2"));
+        assert!(msg(run(Occurrence::Subset, vec![0, 0])).contains("twice"));
+        assert!(msg(run(Occurrence::Subset, vec![3])).contains("does not exist"));
+        assert!(msg(run(Occurrence::Subset, vec![])).contains("empty"));
+        assert!(run(Occurrence::Subset, vec![2, 0]).is_ok());
+        assert_eq!(Occurrence::from_name("Subset").unwrap(), Occurrence::Subset);
     }
 }

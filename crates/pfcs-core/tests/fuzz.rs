@@ -250,10 +250,22 @@ proptest! {
     ) {
         let x = demo.view();
         let ys: Vec<ArrayView2<f64>> = subs.iter().map(Matrix::view).collect();
-        for occurrence in [Occurrence::Once, Occurrence::Repeat] {
-            let w = Warper { occurrence, stride };
+        // Every occurrence, each without an order and with the classes backwards (an Err
+        // with "repeat", and with "once" where a class is missing from the order).
+        let runs = [Occurrence::Once, Occurrence::Repeat, Occurrence::Subset]
+            .into_iter()
+            .flat_map(|o| [(o, false), (o, true)]);
+        for (occurrence, ordered) in runs {
             // One class per template (sometimes with a gap in the numbering: an Err).
             let cls: Vec<usize> = (0..ys.len()).map(|i| classes.get(i).copied().unwrap_or(i % 3)).collect();
+            let order = ordered.then(|| {
+                let mut o = cls.clone();
+                o.sort_unstable();
+                o.dedup();
+                o.reverse();
+                o
+            });
+            let w = Warper { occurrence, stride, order, ..Default::default() };
             match w.segment(x, &ys, &cls) {
                 Err(e) => prop_assert!(!e.to_string().is_empty()),
                 Ok(segs) => {

@@ -1,0 +1,177 @@
+//! "Each class once / at most once" with the order unknown and too many classes for the
+//! `2^C` programme: Lagrangian relaxation of the repeat chain, repaired by the known-order
+//! programme.
+//!
+//! The constraint "class `c` occurs `n_c = 1` times" (`Once`) or "`n_c <= 1`" (`Subset`) is
+//! moved into the objective with a price `p_c` per entry of class `c`: the least
+//! `cost + sum_c p_c (n_c - 1)` over *unconstrained* (repeat) chains is one linear pass and
+//! a lower bound of the constrained optimum for any prices (`p_c >= 0` for `Subset`).
+//! Each round
+//! 1. runs the priced repeat chain (one pass, `T x sum(t)` cells, like `Repeat`);
+//! 2. keeps the chain if it is feasible, else repairs it: the classes are put in the order
+//!    the relaxed chain visits them (a class seen twice at its longest segment; a class not
+//!    seen, where its templates fit best, just before that segment) and the known-order
+//!    programme (exact for that order, linear in `C`) gives the best feasible chain along
+//!    it (with `Subset` it may skip any class of the order);
+//! 3. moves the prices by a subgradient step (`n_c - 1`, Polyak's step size towards the
+//!    best feasible cost, halved when the bound stops rising).
+//!
+//! It stops when the best feasible chain meets the bound (it is then optimal), when the
+//! relaxed chain is feasible with nothing left to move, or after [`ROUNDS`] rounds. Where
+//! templates match their sub-tasks the unpriced repeat chain is already feasible and
+//! meets the bound: one pass, the cost of `Repeat`.
+//!
+//! Why not a beam over subsets (keep the best `B` chain states per sample): every state
+//! carries a copy of the template rows of the classes it has not used, so a beam of
+//! `B ~ 2C` states costs `~B x C/2` template rows per sample against `C` for the repeat
+//! chain, 25-50x its time at 24 classes; the relaxation costs one or two repeat passes per
+//! round and needs no width to tune. Its gap to the exact programme is measured by
+//! `benches/warp_gap.py` (the figures are in its docstring).
+
+use ndarray::ArrayView2;
+
+use super::{Chain, Occurrence, Segments};
+
+/// Most rounds of pricing and repair.
+pub(super) const ROUNDS: usize = 12;
+
+/// The best chain found with every class once (`Once`) or at most once (`Subset`);
+/// `None` if no chain fits.
+pub(super) fn search(
+    occurrence: Occurrence,
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    classes: &[usize],
+    n_classes: usize,
+) -> Option<Segments> {
+    let subset = occurrence == Occurrence::Subset;
+    let mut price = vec![0.0; n_classes];
+    let mut best: Option<(f64, Segments)> = None;
+    let (mut bound, mut theta, mut stall) = (f64::NEG_INFINITY, 1.0, 0);
+    for _ in 0..ROUNDS {
+        let Some(relaxed) = Chain::priced(ys, classes, &price).run(x) else {
+            break; // not even a free chain fits: neither does a constrained one
+        };
+        let mut count = vec![0usize; n_classes];
+        for &(j, ..) in &relaxed {
+            count[classes[j]] += 1;
+        }
+        let cost = chain_cost(&relaxed);
+        let lower = cost
+            + price
+                .iter()
+                .zip(&count)
+                .map(|(p, &n)| p * (n as f64 - 1.0))
+                .sum::<f64>();
+        if lower > bound {
+            (bound, stall) = (lower, 0);
+        } else {
+            stall += 1;
+            if stall >= 2 {
+                (theta, stall) = (theta / 2.0, 0);
+            }
+        }
+        let feasible = count.iter().all(|&n| n == 1 || (subset && n == 0));
+        let candidate = if feasible {
+            Some(relaxed.clone())
+        } else {
+            let order = order_of(x, ys, classes, n_classes, &relaxed);
+            Chain::ordered(occurrence, ys, classes, &order).run(x)
+        };
+        if let Some(c) = candidate {
+            let u = chain_cost(&c);
+            if best.as_ref().is_none_or(|(b, _)| u < *b) {
+                best = Some((u, c));
+            }
+        }
+        let upper = best.as_ref().map_or(f64::INFINITY, |(b, _)| *b);
+        if upper - bound <= 1e-9 * upper.abs() {
+            break; // the feasible chain meets the lower bound: optimal
+        }
+        // Subgradient n_c - 1, projected onto p_c >= 0 for Subset.
+        let grad: Vec<f64> = count
+            .iter()
+            .zip(&price)
+            .map(|(&n, &p)| {
+                let g = n as f64 - 1.0;
+                if subset && p <= 0.0 && g < 0.0 {
+                    0.0
+                } else {
+                    g
+                }
+            })
+            .collect();
+        let norm: f64 = grad.iter().map(|g| g * g).sum();
+        if norm == 0.0 {
+            break;
+        }
+        // Polyak's step towards the best feasible cost (the relaxed cost's scale until one
+        // is known).
+        let target = if upper.is_finite() {
+            upper
+        } else {
+            lower + cost.abs().max(1e-300)
+        };
+        let step = theta * (target - lower).max(0.0) / norm;
+        if step <= 0.0 {
+            break;
+        }
+        for (p, g) in price.iter_mut().zip(&grad) {
+            *p += step * g;
+            if subset {
+                *p = p.max(0.0);
+            }
+        }
+    }
+    best.map(|(_, s)| s)
+}
+
+fn chain_cost(segs: &Segments) -> f64 {
+    segs.iter().map(|s| s.3).sum()
+}
+
+/// The order a relaxed chain suggests: classes by the position of their longest segment;
+/// a class it does not use just before the segment its templates fit best (least extra
+/// cost over the segment's own). With `Subset` the known-order programme may skip any.
+fn order_of(
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    classes: &[usize],
+    n_classes: usize,
+    relaxed: &Segments,
+) -> Vec<usize> {
+    // (position key, tie-break, class)
+    let mut keys: Vec<(f64, f64, usize)> = Vec::with_capacity(n_classes);
+    let mut longest = vec![None::<(usize, usize)>; n_classes]; // (length, position)
+    for (i, &(j, a, b, _)) in relaxed.iter().enumerate() {
+        let c = classes[j];
+        if longest[c].is_none_or(|(len, _)| b - a > len) {
+            longest[c] = Some((b - a, i));
+        }
+    }
+    for (c, seen) in longest.iter().enumerate() {
+        if let Some((_, i)) = *seen {
+            keys.push((i as f64, 0.0, c));
+            continue;
+        }
+        let mine: Vec<ArrayView2<f64>> = (0..ys.len())
+            .filter(|&j| classes[j] == c)
+            .map(|j| ys[j])
+            .collect();
+        let chain = Chain::single(&mine);
+        let (mut at, mut extra) = (0, f64::INFINITY);
+        for (i, &(_, a, b, cost)) in relaxed.iter().enumerate() {
+            let e = chain.cost(x.slice(ndarray::s![a..b, ..])) - cost;
+            if e < extra {
+                (at, extra) = (i, e);
+            }
+        }
+        keys.push((at as f64 - 0.5, extra, c));
+    }
+    keys.sort_by(|p, q| {
+        p.0.total_cmp(&q.0)
+            .then(p.1.total_cmp(&q.1))
+            .then(p.2.cmp(&q.2))
+    });
+    keys.into_iter().map(|k| k.2).collect()
+}
