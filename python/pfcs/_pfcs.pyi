@@ -48,4 +48,6 @@ def warp(
     names: Optional[list[str]],
     occurrence: str,
     stride: int,
+    order: Optional[list[int]] = None,
+    exact_classes: Optional[int] = None,
 ) -> list[tuple[int, int, int, int, float, float]]: ...

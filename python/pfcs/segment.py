@@ -24,7 +24,8 @@ PAPER_METRICS = METRICS
 ALL_METRICS: tuple[str, ...] = METRICS + ("warp",)
 #: The paper's assignments of the sliding-window metrics.
 MODES: tuple[str, ...] = tuple(_pfcs.MODES)
-#: The assignments of ``metric="warp"``: every sub-task exactly once, or any number of times.
+#: The assignments of ``metric="warp"``: every sub-task exactly once, any number of times,
+#: or at most once (a library with sub-tasks the task does not use).
 WARP_MODES: tuple[str, ...] = tuple(_pfcs.OCCURRENCES)
 METHODS: tuple[str, ...] = tuple(_pfcs.METHODS)
 #: What :func:`segment` uses when ``metric`` / ``mode`` are not given.
@@ -246,6 +247,7 @@ def segment(
     method: str = "auto",
     *,
     stride: Optional[int] = None,
+    order: Optional[Sequence[str]] = None,
 ) -> Segmentation:
     """Segment a demonstration into sub-tasks.
 
@@ -269,8 +271,9 @@ def segment(
         cross-correlation.
     mode : str, optional
         For ``"warp"``: ``"once"`` (default; every sub-task occurs exactly once, the
-        premise of the paper's gaps mode) or ``"repeat"`` (any sub-task any number of
-        times). For the paper's metrics: ``"fill"`` (default) labels every sample by the
+        premise of the paper's gaps mode), ``"repeat"`` (any sub-task any number of
+        times) or ``"subset"`` (each at most once; sub-tasks the task does not contain take
+        no samples). For the paper's metrics: ``"fill"`` (default) labels every sample by the
         best-scoring sub-task; ``"gaps"`` places each sub-task at most once, best first
         (the paper's Algorithm 1), leaving -1 elsewhere.
     method : {"auto", "direct", "fft"}
@@ -280,6 +283,12 @@ def segment(
         ``"warp"`` only: samples averaged into one before warping. The default leaves the
         shortest template 64 frames (:data:`pfcs._pfcs`'s rule; boundaries are then found
         to within 1/64 of the shortest sub-task); 1 warps every sample.
+    order : sequence of str, optional
+        ``"warp"`` with ``"once"`` or ``"subset"`` only: the sub-tasks' names in the order
+        they are performed, if known (each at most once; with ``"once"`` every sub-task).
+        The chain then follows it (``"subset"`` may leave any out), which is exact and fast
+        for any number of sub-tasks. Without it, more than 12 sub-tasks are solved by a
+        relaxation that is not guaranteed optimal.
 
     Returns
     -------
@@ -309,9 +318,11 @@ def segment(
     names, ys, owner, named = _subtask_arrays(subtasks)
     messages = _template_names(names, owner, named)
     if metric == "warp":
-        return _warp(x, ys, owner, names, messages, mode, method, stride)
+        return _warp(x, ys, owner, names, messages, mode, method, stride, order)
     if stride is not None:
         raise ValueError("stride applies to metric='warp' only")
+    if order is not None:
+        raise ValueError("order applies to metric='warp' only")
     labels, curves, runs = _pfcs.segment(x, ys, messages, metric, mode, method, _physical_memory())
     if owner != list(range(len(ys))):  # several demonstrations of a sub-task: map to it
         of = np.asarray(owner, dtype=np.int64)
@@ -339,7 +350,7 @@ def _metric_and_mode(metric: Optional[str], mode: Optional[str]) -> tuple[str, s
         return metric, DEFAULT_MODE[metric]
     valid = WARP_MODES if metric == "warp" else MODES
     if not isinstance(mode, str) or mode.lower() not in valid:
-        hint = " (fill and gaps are the paper metrics' modes)" if metric == "warp" else " (once and repeat are metric 'warp''s modes)"
+        hint = " (fill and gaps are the paper metrics' modes)" if metric == "warp" else f" ({', '.join(WARP_MODES)} are metric 'warp''s modes)"
         raise ValueError(f"unknown mode {mode!r} for metric {metric!r}; valid values are: {', '.join(valid)}{hint}")
     return metric, mode.lower()
 
@@ -356,12 +367,43 @@ def _merge_runs(runs: list) -> list:
     return out
 
 
-def _warp(x, ys, owner, names, messages, mode, method, stride) -> Segmentation:
+def _order_indices(order, names: tuple[str, ...], mode: str) -> list[int]:
+    """``order`` (sub-task names) as class indices, checked: names that exist, each once,
+    all of them for ``"once"``, none for ``"repeat"``."""
+    if mode == "repeat":
+        raise ValueError(
+            "order applies to mode='once' or mode='subset'; with 'repeat' a sub-task may occur any "
+            "number of times, so there is no order to follow"
+        )
+    if isinstance(order, (str, bytes)) or not isinstance(order, Sequence):
+        raise ValueError(f"order must be a sequence of sub-task names, e.g. {list(names[:2])}, got {order!r}")
+    index = {n: i for i, n in enumerate(names)}
+    out: list[int] = []
+    for n in order:
+        key = str(n) if isinstance(n, (str, int, np.integer)) and not isinstance(n, bool) else None
+        if key not in index:
+            raise ValueError(f"order names {n!r}, which is not a sub-task; the sub-tasks are: {', '.join(names)}")
+        if index[key] in out:
+            raise ValueError(f"sub-task {key!r} appears twice in order; each sub-task occurs at most once")
+        out.append(index[key])
+    if not out:
+        raise ValueError("order is empty; list the sub-tasks in the order they are performed")
+    if mode == "once" and len(out) != len(names):
+        missing = [n for i, n in enumerate(names) if i not in out]
+        raise ValueError(
+            f"mode='once' performs every sub-task exactly once, so order must list all of them; missing: "
+            f"{', '.join(missing)} (use mode='subset' to leave sub-tasks out)"
+        )
+    return out
+
+
+def _warp(x, ys, owner, names, messages, mode, method, stride, order=None) -> Segmentation:
     if stride is None:
         stride = 0
     elif isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
         raise ValueError(f"stride must be a positive integer (or None for the automatic rule), got {stride!r}")
-    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride))
+    classes = None if order is None else _order_indices(order, names, mode)
+    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes)
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
     for cls, _tpl, start, stop, cost, conf in rows:

@@ -232,11 +232,15 @@ fn labels<'py>(
 /// One warped segment: (class, template, start, stop, cost, confidence).
 type WarpRow = (usize, usize, usize, usize, f64, f64);
 
-/// warp(demo, templates, classes, names, occurrence, stride) -> [(class, template, start, stop, cost, confidence)]
+/// warp(demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None)
+///     -> [(class, template, start, stop, cost, confidence)]
 ///
-/// One-stage dynamic time warping of class-labelled templates over the demonstration.
+/// One-stage dynamic time warping of class-labelled templates over the demonstration;
+/// `order`: the classes in the order performed, if known; `exact_classes`: most classes
+/// solved by the exact programme (tests lower it to reach the relaxation on small inputs).
 #[pyfunction]
-#[pyo3(signature = (demo, templates, classes, names, occurrence, stride))]
+#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None))]
+#[allow(clippy::too_many_arguments)]
 fn warp<'py>(
     py: Python<'py>,
     demo: PyReadonlyArray2<'py, f64>,
@@ -245,10 +249,14 @@ fn warp<'py>(
     names: Option<Vec<String>>,
     occurrence: &str,
     stride: usize,
+    order: Option<Vec<usize>>,
+    exact_classes: Option<usize>,
 ) -> PyResult<Vec<WarpRow>> {
     let warper = Warper {
         occurrence: parse::<Occurrence>(occurrence)?,
         stride,
+        order,
+        exact_classes: exact_classes.unwrap_or(pfcs_core::MAX_ONCE_CLASSES),
     };
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
