@@ -405,18 +405,29 @@ def ref_align_cost(x: np.ndarray, y: np.ndarray) -> float:
     return float(D[T - 1, t - 1])
 
 
+def _ref_align_table(X, templates) -> dict:
+    """Every segment's cost: ``(a, b, j)`` -> :func:`ref_align_cost` of template j on X[a:b]."""
+    T = len(X)
+    return {
+        (a, b, j): ref_align_cost(X[a:b], as_2d(y))
+        for a in range(T)
+        for b in range(a + 1, T + 1)
+        for j, y in enumerate(templates)
+    }
+
+
 def ref_warp_cost(X, templates, classes, occurrence: str = "once") -> float:
     """The least total cost of a chain of whole templates covering ``X`` (each class exactly
-    once for ``"once"``, any number of times for ``"repeat"``): a dynamic programme over
-    (end sample, classes used) with every segment's cost from :func:`ref_align_cost`."""
+    once for ``"once"``, at most once for ``"subset"``, any number of times for
+    ``"repeat"``): a dynamic programme over (end sample, classes used) with every segment's
+    cost from :func:`ref_align_cost`."""
     X = as_2d(X)
     T = len(X)
     n_classes = max(classes) + 1
-    align = {}
-    for a in range(T):
-        for b in range(a + 1, T + 1):
-            for j, y in enumerate(templates):
-                align[a, b, j] = ref_align_cost(X[a:b], as_2d(y))
+    align = _ref_align_table(X, templates)
+    if occurrence == "subset":
+        best = _ref_subsets(T, align, classes)
+        return min((c for (end, used), c in best.items() if end == T and used), default=math.inf)
     full = (1 << n_classes) - 1 if occurrence == "once" else 0
     best = {(0, 0): 0.0}
     for b in range(1, T + 1):
@@ -431,6 +442,49 @@ def ref_warp_cost(X, templates, classes, occurrence: str = "once") -> float:
                     key = (b, nxt)
                     best[key] = min(best.get(key, math.inf), c + align[a, b, j])
     return best.get((T, full), math.inf)
+
+
+def _ref_subsets(T, align, classes) -> dict:
+    """(end sample, classes used) -> least cost, each class at most once."""
+    best = {(0, 0): 0.0}
+    for b in range(1, T + 1):
+        for (end, used), c in list(best.items()):
+            if end >= b:
+                continue
+            for j, cls in enumerate(classes):
+                if used & (1 << cls):
+                    continue
+                key = (b, used | (1 << cls))
+                best[key] = min(best.get(key, math.inf), c + align[end, b, j])
+    return best
+
+
+def ref_warp_order_cost(X, templates, classes, order, occurrence: str = "once") -> float:
+    """The least total cost of a chain of whole templates covering ``X`` whose classes follow
+    ``order``: every class of it in turn (``"once"``), or any subsequence of it, at least one
+    class (``"subset"``). A dynamic programme over (end sample, position in the order) with
+    every segment's cost from :func:`ref_align_cost`."""
+    X = as_2d(X)
+    T = len(X)
+    align = _ref_align_table(X, templates)
+    n = len(order)
+    # best[b][p]: least cost of a chain over X[:b] whose last class is order[p - 1] (p = 0:
+    # the empty chain, b = 0 only).
+    best = [[math.inf] * (n + 1) for _ in range(T + 1)]
+    best[0][0] = 0.0
+    for b in range(1, T + 1):
+        for p in range(1, n + 1):
+            earlier = [p - 1] if occurrence == "once" else range(p)
+            for a in range(b):
+                for q in earlier:
+                    if math.isinf(best[a][q]):
+                        continue
+                    for j, cls in enumerate(classes):
+                        if cls == order[p - 1]:
+                            best[b][p] = min(best[b][p], best[a][q] + align[a, b, j])
+    if occurrence == "once":
+        return best[T][n]
+    return min(best[T][1:], default=math.inf)
 
 
 def ref_block_mean(X, s: int) -> np.ndarray:
