@@ -9,7 +9,9 @@ by repeat, the median time of one `pfcs.segment` call of:
   * paper COS gaps on position (the paper's input and its best method),
   * warp once on position,
   * warp once on position + gripper_log, channels combined beforehand (combining is a
-    per-recording preprocessing step, timed separately).
+    per-recording preprocessing step, timed separately), values as given;
+  * the default, `pfcs.segment(channels, sub-task channels)`: the whole call (combining,
+    the default features of pfcs.features, the default mode).
 The ratio is median(warp) / median(COS) per choice, then the median over choices.
 """
 from __future__ import annotations
@@ -53,9 +55,11 @@ def table_setting(n_every=16):
         Xc, Yc, _ = combine(demo_c, {c: subs_c[s] for c, s in zip(classes, ch)})
         t_combine = time.perf_counter() - t0
         cos = best_of(lambda: pfcs.segment(X, pos, metric="cos", mode="gaps"))
-        wp = best_of(lambda: pfcs.segment(X, pos, metric="warp", mode="once"))
-        wg = best_of(lambda: pfcs.segment(Xc, Yc, metric="warp", mode="once"))
-        rows.append((cos, wp, wg, t_combine))
+        wp = best_of(lambda: pfcs.segment(X, pos, metric="warp", mode="once", features="raw"))
+        wg = best_of(lambda: pfcs.segment(Xc, Yc, metric="warp", mode="once", features="raw"))
+        sub_c = {c: subs_c[s] for c, s in zip(classes, ch)}
+        default = best_of(lambda: pfcs.segment(demo_c, sub_c))  # the whole default call
+        rows.append((cos, wp, wg, t_combine, default))
     a = np.array(rows)
     med = np.median(a, axis=0)
     print(f"table-setting, {len(rows)} choices, medians of 7 repeats per choice (ms):")
@@ -63,6 +67,8 @@ def table_setting(n_every=16):
     print(f"  warp once, position               {1e3 * med[1]:7.2f}   ratio to COS {np.median(a[:, 1] / a[:, 0]):.2f}")
     print(f"  warp once, position + gripper_log {1e3 * med[2]:7.2f}   ratio to COS {np.median(a[:, 2] / a[:, 0]):.2f}")
     print(f"  (combining the channels, once per choice: {1e3 * med[3]:.2f} ms)")
+    print(f"  default pfcs.segment(channels, sub-task channels), the whole call {1e3 * med[4]:7.2f}   "
+          f"ratio to COS {np.median(a[:, 4] / a[:, 0]):.2f}")
 
 
 def scaling():

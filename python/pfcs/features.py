@@ -49,20 +49,35 @@ def channel_kind(templates: Sequence[np.ndarray]) -> str:
     templates = [y for y in templates if len(y)]
     if len(templates) < 2:
         return CHANGE
-    extent = float(np.median([np.linalg.norm(y.max(axis=0) - y.min(axis=0)) for y in templates]))
-    starts = np.array([y[0] for y in templates])
-    ends = np.array([y[-1] for y in templates])
-    returns = float(np.median(np.linalg.norm(ends - starts, axis=1)))
-    same = max(_rms(starts), _rms(ends), returns) <= SAME_START * extent
-    return LEVEL if same else CHANGE
+    return _kinds([_summary(y) for y in templates], [slice(0, templates[0].shape[1])])[0]
+
+
+def _summary(y: np.ndarray) -> np.ndarray:
+    """A template's column maxima, minima, first and last row (what :func:`_kinds` needs)."""
+    return np.stack([y.max(axis=0), y.min(axis=0), y[0], y[-1]])
+
+
+def _kinds(summaries: Sequence[np.ndarray], groups: Sequence[slice]) -> Tuple[str, ...]:
+    s = np.stack(summaries)  # (templates, 4, columns)
+    out = []
+    for g in groups:
+        part = s[:, :, g]
+        extent = float(np.median(np.linalg.norm(part[:, 0] - part[:, 1], axis=1)))
+        returns = float(np.median(np.linalg.norm(part[:, 3] - part[:, 2], axis=1)))
+        same = max(_rms(part[:, 2]), _rms(part[:, 3]), returns) <= SAME_START * extent
+        out.append(LEVEL if same and len(s) >= 2 else CHANGE)
+    return tuple(out)
 
 
 def changes(x: np.ndarray) -> np.ndarray:
-    """First differences of the rows, the first row zero (the length is kept)."""
+    """First differences of the rows, the first row zero (the length is kept).
+
+    A NaN or inf at row ``k`` makes row ``k`` non-finite (row 0 too), so the core's error
+    still names the row where the bad value is."""
     out = np.empty_like(x)
     if len(x) == 0:
         return out
-    out[0] = 0.0
+    out[0] = x[0] - x[0]
     np.subtract(x[1:], x[:-1], out=out[1:])
     return out
 
@@ -88,9 +103,9 @@ def invariant(
     kind. With several channels each is divided by its spread in the transformed templates.
     """
     arrays = [demo, *templates]
-    if any(a.ndim != 2 or a.shape[1] != demo.shape[1] for a in arrays) or not all(np.isfinite(a).all() for a in arrays):
+    if any(a.ndim != 2 or a.shape[1] != demo.shape[1] for a in arrays):
         return demo, list(templates), ()  # the core names what is wrong
-    kinds = tuple(channel_kind([y[:, g] for y in templates]) for g in groups)
+    kinds = _kinds([_summary(y) for y in templates if len(y)], groups)
     if len(groups) == 1 and kinds[0] == CHANGE:
         return changes(demo), [changes(y) for y in templates], kinds
     x_parts, y_parts = [], [[] for _ in templates]
