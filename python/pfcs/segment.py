@@ -12,6 +12,7 @@ from typing import Any, NamedTuple, Optional, Union
 import numpy as np
 
 from . import _pfcs
+from .features import FEATURES, invariant
 
 ArrayLike = Any
 Subtasks = Union[Sequence[ArrayLike], Mapping[str, Union[ArrayLike, Sequence[ArrayLike]]]]
@@ -248,6 +249,7 @@ def segment(
     *,
     stride: Optional[int] = None,
     order: Optional[Sequence[str]] = None,
+    features: Optional[str] = None,
 ) -> Segmentation:
     """Segment a demonstration into sub-tasks.
 
@@ -279,6 +281,13 @@ def segment(
     method : {"auto", "direct", "fft"}
         How the paper's curves are computed; all give the same numbers to rounding.
         Ignored by ``"warp"``.
+    features : {"auto", "raw"}, optional
+        ``"warp"`` only: what is compared. ``"auto"`` (the default) decides from the
+        templates alone, channel by channel (:mod:`pfcs.features`): a channel in which
+        every template starts and ends in one state (a gripper, open before each grasp and
+        after each release) keeps its level; any other (a position) is compared by its changes from sample to sample,
+        so where a sub-task was performed does not matter. ``"raw"`` compares the values
+        as given.
     stride : int, optional
         ``"warp"`` only: samples averaged into one before warping. The default leaves the
         shortest template 64 frames (:data:`pfcs._pfcs`'s rule; boundaries are then found
@@ -310,14 +319,21 @@ def segment(
     """
     metric, mode = _metric_and_mode(metric, mode)
     method = _choice(method, METHODS, "method")
+    if metric != "warp" and features is not None:
+        raise ValueError("features applies to metric='warp' only (the paper's metrics compare the data as given)")
+    features = _choice("auto" if features is None else features, FEATURES, "features")
+    groups = None
     if _channels_input(demo):
-        from .channels import combine
+        from .channels import column_slices, combine
 
+        groups = list(column_slices(demo).values())
         demo, subtasks, _ = combine(demo, subtasks)
     x = as_matrix(demo, "the demonstration")
     names, ys, owner, named = _subtask_arrays(subtasks)
     messages = _template_names(names, owner, named)
     if metric == "warp":
+        if features == "auto":
+            x, ys, _ = invariant(x, ys, groups or [slice(0, x.shape[1])])
         return _warp(x, ys, owner, names, messages, mode, method, stride, order)
     if stride is not None:
         raise ValueError("stride applies to metric='warp' only")

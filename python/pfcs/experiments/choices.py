@@ -237,8 +237,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if a.json:
         import json
 
+        import sys
+
+        doc = {"command": "python -m pfcs.experiments.choices " + " ".join(sys.argv[1:] if argv is None else argv),
+               "results": to_dict(results)}
         with open(a.json, "w") as f:
-            json.dump(to_dict(results), f, indent=1)
+            json.dump(doc, f, indent=1)
     if a.figure:
         print("wrote", figure(results, a.figure))
     return 0
