@@ -46,7 +46,8 @@ def _run(X, templates, classes, occurrence, stride=1):
     subs = {n: [y for y, c in zip(templates, classes) if c == i] for i, n in enumerate(names)}
     # The engine on the values as given (the reference compares them so); the default
     # features are tested in tests/test_features.py.
-    return pfcs.segment(X, subs, metric="warp", mode=occurrence, stride=stride, features="raw")
+    # order="exact": the optimal chain at this stride (not the majority of three resolutions).
+    return pfcs.segment(X, subs, metric="warp", mode=occurrence, stride=stride, features="raw", order="exact")
 
 
 def _chain_cost(X, seg, templates, classes):

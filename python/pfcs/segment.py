@@ -29,6 +29,9 @@ MODES: tuple[str, ...] = tuple(_pfcs.MODES)
 #: or at most once (a library with sub-tasks the task does not use).
 WARP_MODES: tuple[str, ...] = tuple(_pfcs.OCCURRENCES)
 METHODS: tuple[str, ...] = tuple(_pfcs.METHODS)
+#: Most sub-tasks ``"once"`` / ``"subset"`` solve exactly with the order unknown (2^C chain
+#: states); above it a relaxation is used.
+MAX_EXACT_CLASSES = 12
 #: What :func:`segment` uses when ``metric`` / ``mode`` are not given.
 DEFAULT_METRIC = "warp"
 DEFAULT_MODE = {"warp": "once", **{m: "fill" for m in PAPER_METRICS}}
@@ -285,19 +288,23 @@ def segment(
         ``"warp"`` only: what is compared. ``"auto"`` (the default) decides from the
         templates alone, channel by channel (:mod:`pfcs.features`): a channel in which
         every template starts and ends in one state (a gripper, open before each grasp and
-        after each release) keeps its level; any other (a position) is compared by its changes from sample to sample,
-        so where a sub-task was performed does not matter. ``"raw"`` compares the values
+        after each release) keeps its level; any other (a position) is compared by its changes from
+        sample to sample, so where a sub-task was performed does not matter. ``"raw"`` compares the values
         as given.
     stride : int, optional
         ``"warp"`` only: samples averaged into one before warping. The default leaves the
-        shortest template 64 frames (:data:`pfcs._pfcs`'s rule; boundaries are then found
-        to within 1/64 of the shortest sub-task); 1 warps every sample.
-    order : sequence of str, optional
-        ``"warp"`` with ``"once"`` or ``"subset"`` only: the sub-tasks' names in the order
-        they are performed, if known (each at most once; with ``"once"`` every sub-task).
-        The chain then follows it (``"subset"`` may leave any out), which is exact and fast
-        for any number of sub-tasks. Without it, more than 12 sub-tasks are solved by a
-        relaxation that is not guaranteed optimal.
+        shortest template 64 frames (boundaries are then found to within 1/64 of the
+        shortest sub-task); 1 warps every sample.
+    order : sequence of str or "exact", optional
+        ``"warp"`` with ``"once"`` or ``"subset"`` only. A sequence: the sub-tasks' names in
+        the order they are performed, if known (each at most once; with ``"once"`` every
+        sub-task); the chain then follows it (``"subset"`` may leave any out), which is
+        exact and fast for any number of sub-tasks. By default (None) the order is found:
+        for up to 12 sub-tasks it is the majority of the exact chains at the automatic
+        stride, twice and three times as coarse (near ties between chains otherwise flip
+        with the resolution), and ``stride`` only sets how finely the boundaries are
+        placed; above 12 by a relaxation that is not guaranteed optimal. ``"exact"``: the
+        optimal chain at ``stride`` alone.
 
     Returns
     -------
@@ -413,13 +420,59 @@ def _order_indices(order, names: tuple[str, ...], mode: str) -> list[int]:
     return out
 
 
+#: Multiples of the automatic stride whose majority decides a chain's order when it is
+#: not given (see :func:`_voted_order`).
+VOTE_RESOLUTIONS = (1, 2, 3)
+#: Frames the automatic stride leaves the shortest template (the core's rule).
+FRAMES_PER_TEMPLATE = 64
+
+
+def _voted_order(x, ys, owner, messages, mode):
+    """The order of the chain by the majority of :data:`VOTE_RESOLUTIONS`, and the rows of
+    the automatic resolution's run.
+
+    Why: where two chains explain the demonstration almost equally well, which one is
+    cheapest flips with the discretisation (at one stride of 39 on a table-setting task two
+    sub-tasks swap and the accuracy drops from 97% to 35%). The order is therefore decided
+    by three resolutions of the templates -- the automatic stride, twice and three times as
+    coarse (together 1.4 times the work of one) -- and a tie goes to the automatic one. The
+    stride given by the user then only sets how finely the boundaries are placed.
+    """
+    s0 = max(1, min(len(y) for y in ys) // FRAMES_PER_TEMPLATE)
+    votes: dict = {}
+    first_rows = None
+    for k in VOTE_RESOLUTIONS:
+        try:
+            rows = _pfcs.warp(x, ys, owner, messages, mode, s0 * k, None)
+        except ValueError:
+            if first_rows is None:
+                raise  # the automatic resolution itself has no chain: its error says why
+            continue  # too coarse for this demonstration: no vote
+        first_rows = rows if first_rows is None else first_rows
+        key = tuple(r[0] for r in rows)
+        votes[key] = votes.get(key, 0) + 1
+    auto = tuple(r[0] for r in first_rows)
+    best = max(votes, key=lambda o: (votes[o], o == auto))
+    return list(best), first_rows, s0
+
+
 def _warp(x, ys, owner, names, messages, mode, method, stride, order=None) -> Segmentation:
     if stride is None:
         stride = 0
     elif isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
         raise ValueError(f"stride must be a positive integer (or None for the automatic rule), got {stride!r}")
-    classes = None if order is None else _order_indices(order, names, mode)
-    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes)
+    if isinstance(order, str) and order != "exact":
+        raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
+    rows = None
+    if order is None and mode != "repeat" and len(names) <= MAX_EXACT_CLASSES:
+        order, auto_rows, s0 = _voted_order(x, ys, owner, messages, mode)
+        if stride in (0, s0) and [r[0] for r in auto_rows] == order:
+            rows = auto_rows  # the automatic run already follows the majority's order
+        classes = order
+    else:
+        classes = None if order in (None, "exact") else _order_indices(order, names, mode)
+    if rows is None:
+        rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes)
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
     for cls, _tpl, start, stop, cost, conf in rows:

@@ -48,6 +48,7 @@ METHODS: Dict[str, Tuple[Tuple[str, ...], str, str, Optional[str], Optional[str]
     "pfcs: default, position": (("position",), "raw", "warp", None, None),
     "pfcs: warp once, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once", None),
     "pfcs: warp repeat, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "repeat", None),
+    "pfcs: warp subset, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "subset", None),
     "pfcs: warp once, raw position": (("position",), "raw", "warp", "once", "raw"),
     "pfcs: warp once, raw position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once", "raw"),
     "pfcs: warp once, raw position + gripper": (("position", "gripper"), "raw", "warp", "once", "raw"),
