@@ -17,7 +17,9 @@
 //!    best feasible cost, halved when the bound stops rising).
 //!
 //! It stops when the best feasible chain meets the bound (it is then optimal), when the
-//! relaxed chain is feasible with nothing left to move, or after [`ROUNDS`] rounds. Where
+//! relaxed chain is feasible with nothing left to move, or after [`ROUNDS`] rounds; with
+//! `Once` a chain still above the bound is then improved by swapping neighbours in its
+//! order (each swap one known-order pass, at most `3 C`). Where
 //! templates match their sub-tasks the unpriced repeat chain is already feasible and
 //! meets the bound: one pass, the cost of `Repeat`.
 //!
@@ -33,7 +35,10 @@ use ndarray::ArrayView2;
 use super::{Chain, Occurrence, Segments};
 
 /// Most rounds of pricing and repair.
-pub(super) const ROUNDS: usize = 12;
+pub(super) const ROUNDS: usize = 40;
+
+/// Most sweeps of neighbour swaps after the rounds (`Once`), in passes per class.
+const SWAP_PASSES: usize = 3;
 
 /// The best chain found with every class once (`Once`) or at most once (`Subset`);
 /// `None` if no chain fits.
@@ -123,7 +128,46 @@ pub(super) fn search(
             }
         }
     }
+    if occurrence == Occurrence::Once {
+        if let Some((u, segs)) = best.take() {
+            best = Some(swap_search(x, ys, classes, u, segs, bound));
+        }
+    }
     best.map(|(_, s)| s)
+}
+
+/// A local search on the best `Once` chain's order while it is above the bound: swaps of
+/// neighbours, each tried by the known-order programme (one linear pass), a better chain
+/// kept; at most [`SWAP_PASSES`] `x C` passes.
+fn swap_search(
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    classes: &[usize],
+    mut upper: f64,
+    mut segs: Segments,
+    bound: f64,
+) -> (f64, Segments) {
+    let mut order: Vec<usize> = segs.iter().map(|s| classes[s.0]).collect();
+    let optimal = |u: f64| u - bound <= 1e-9 * u.abs();
+    let mut passes = SWAP_PASSES * order.len();
+    let mut improved = true;
+    while improved && passes > 0 && !optimal(upper) {
+        improved = false;
+        for i in 0..order.len().saturating_sub(1) {
+            if passes == 0 || optimal(upper) {
+                break;
+            }
+            passes -= 1;
+            order.swap(i, i + 1);
+            match Chain::ordered(Occurrence::Once, ys, classes, &order).run(x) {
+                Some(c) if chain_cost(&c) < upper * (1.0 - 1e-12) => {
+                    (upper, segs, improved) = (chain_cost(&c), c, true);
+                }
+                _ => order.swap(i, i + 1),
+            }
+        }
+    }
+    (upper, segs)
 }
 
 fn chain_cost(segs: &Segments) -> f64 {

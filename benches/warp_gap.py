@@ -1,0 +1,110 @@
+"""Gap of the relaxation used above 12 classes (order unknown, "once" / "subset") to the
+exact 2^C programme, where that still runs: C = 8 .. 12, the relaxation forced on these
+small inputs by the engine's hidden ``exact_classes=0``.
+
+    python benches/warp_gap.py            # 10 instances per (kind, C, mode)
+    python benches/warp_gap.py --n 3      # quicker
+
+Kinds: "random" (demonstration and templates independent random walks: no chain fits, the
+hard case for a relaxation), "structured" (the synthetic task of tests/test_warp_modes.py:
+smooth paths time-warped 0.7-1.4x, two unused templates, noise 0.01) and "noisy" (the same
+with noise 0.1, larger than the motion between samples). Per cell: the mean and largest
+relative gap (approx - exact) / exact and how many instances the relaxation solved exactly
+(to 1e-9), and the mean time of one call of each.
+
+Measured (2-core VM, `RAYON_NUM_THREADS=1 python benches/warp_gap.py --n 6`; 40 rounds of
+pricing and repair, then up to 3C neighbour swaps for "once"):
+
+    kind          C mode      mean gap    max gap   exact  t exact  t relax
+    random        8 once         0.80%      3.59%   4/6     0.007s   0.012s
+    random        8 subset       0.00%      0.00%   6/6     0.004s   0.000s
+    random        9 once         0.29%      0.76%   3/6     0.012s   0.010s
+    random        9 subset       0.00%      0.00%   6/6     0.012s   0.000s
+    random       10 once         0.55%      1.54%   2/6     0.030s   0.013s
+    random       10 subset       0.00%      0.00%   6/6     0.024s   0.000s
+    random       11 once         3.07%      5.70%   0/6     0.077s   0.021s
+    random       11 subset       0.00%      0.00%   6/6     0.075s   0.001s
+    random       12 once         3.75%      6.23%   0/6     0.143s   0.020s
+    random       12 subset      -0.00%      0.00%   6/6     0.150s   0.001s
+    structured    8 once         0.00%      0.00%   6/6     0.007s   0.010s
+    structured    8 subset       0.00%      0.00%   6/6     0.008s   0.000s
+    structured    9 once         0.00%      0.00%   6/6     0.019s   0.023s
+    structured    9 subset       0.00%      0.00%   6/6     0.020s   0.001s
+    structured   10 once         1.70%     10.23%   5/6     0.056s   0.024s
+    structured   10 subset       0.00%      0.00%   6/6     0.055s   0.001s
+    structured   11 once         0.93%      5.59%   5/6     0.141s   0.026s
+    structured   11 subset       0.00%      0.00%   6/6     0.139s   0.001s
+    structured   12 once         2.46%     13.15%   4/6     0.382s   0.036s
+    structured   12 subset       0.00%      0.00%   6/6     0.339s   0.001s
+    noisy         8 once         0.00%      0.00%   6/6     0.009s   0.012s
+    noisy         8 subset       0.00%      0.00%   6/6     0.009s   0.000s
+    noisy         9 once         0.60%      3.62%   5/6     0.017s   0.018s
+    noisy         9 subset       0.00%      0.00%   6/6     0.015s   0.000s
+    noisy        10 once        -0.00%      0.00%   6/6     0.049s   0.017s
+    noisy        10 subset       0.00%      0.00%   6/6     0.055s   0.001s
+    noisy        11 once         0.82%      4.17%   4/6     0.139s   0.020s
+    noisy        11 subset       0.00%      0.00%   6/6     0.135s   0.001s
+    noisy        12 once         0.16%      0.93%   5/6     0.349s   0.028s
+    noisy        12 subset       0.00%      0.00%   6/6     0.315s   0.001s
+
+"subset" met the exact optimum on every instance (the relaxed chain already used each
+class at most once, or the repair along its order found the optimum). "once" is harder: it
+must fit every template, also the two the structured task does not contain, and on random
+walks nothing fits; its gap is 0-4 % on average, up to 13 % on single instances.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
+from test_warp_modes import synthetic  # noqa: E402
+
+from pfcs import _pfcs  # noqa: E402
+
+
+def instance(kind, C, seed):
+    rng = np.random.default_rng(1000 * C + seed)
+    if kind == "random":
+        ys = [np.cumsum(rng.standard_normal((int(rng.integers(8, 21)), 2)), axis=0) for _ in range(C)]
+        T = int(sum(len(y) for y in ys) * rng.uniform(0.6, 1.0))
+        return np.cumsum(rng.standard_normal((T, 2)), axis=0), ys, 1
+    noise = 0.01 if kind == "structured" else 0.1
+    X, lib, _, _ = synthetic(seed=1000 * C + seed, n_used=C - 2, n_unused=2, lens=(30, 60), noise=noise)
+    return X, list(lib.values()), 2
+
+
+def cost(X, ys, mode, stride, exact_classes=None):
+    rows = _pfcs.warp(X, ys, list(range(len(ys))), None, mode, stride, None, exact_classes)
+    return sum(r[4] for r in rows)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=10)
+    args = ap.parse_args()
+    print(f"{'kind':<11} {'C':>3} {'mode':<7} {'mean gap':>10} {'max gap':>10} {'exact':>7} {'t exact':>8} {'t relax':>8}")
+    for kind in ("random", "structured", "noisy"):
+        for C in range(8, 13):
+            for mode in ("once", "subset"):
+                gaps, te, tr = [], 0.0, 0.0
+                for seed in range(args.n):
+                    X, ys, s = instance(kind, C, seed)
+                    t0 = time.perf_counter()
+                    exact = cost(X, ys, mode, s)
+                    t1 = time.perf_counter()
+                    approx = cost(X, ys, mode, s, exact_classes=0)
+                    t2 = time.perf_counter()
+                    te, tr = te + t1 - t0, tr + t2 - t1
+                    gaps.append((approx - exact) / max(exact, 1e-300))
+                g = np.array(gaps)
+                print(f"{kind:<11} {C:>3} {mode:<7} {g.mean():>10.2%} {g.max():>10.2%} "
+                      f"{np.sum(g <= 1e-9):>3}/{len(g):<3} {te / len(g):>7.3f}s {tr / len(g):>7.3f}s", flush=True)
+
+
+if __name__ == "__main__":
+    main()
