@@ -174,7 +174,7 @@ def test_segment_defaults_to_warp_and_takes_several_demonstrations_per_name(tmp_
             "-s", f"right={tmp_path / 'right2.txt'}", "-s", f"up={tmp_path / 'up.txt'}", "--out", str(out)]
     assert cli.main(argv) == 0
     text = capsys.readouterr().out
-    assert "metric warp, mode once" in text and "confidence" in text
+    assert "metric warp, mode subset" in text and "confidence" in text
     result = json.loads(out.read_text())
     assert [(s["name"], s["start"], s["stop"]) for s in result["segments"]] == [("right", 0, 100), ("up", 100, 160)]
     assert all(0 <= s["confidence"] <= 1 for s in result["segments"])
@@ -196,7 +196,7 @@ def test_segment_fetch_h5_defaults_to_position_and_gripper_log(shared_dir, tmp_p
         argv += ["-s", f"{c}={h5 / (ts.representatives[c] + '.h5')}"]
     assert cli.main(argv) == 0
     text = capsys.readouterr().out
-    assert "channels position,gripper_log (the default" in text and "metric warp, mode once" in text
+    assert "channels position,gripper_log (the default" in text and "metric warp, mode subset" in text
     labels = np.array(json.loads(out.read_text())["labels"])
     report = evaluate.accuracy(labels, ts.ground_truth[task].labels(ts.classes), ts.classes)
     assert report.overall > 0.95  # the paper's best on these representatives: 91.80

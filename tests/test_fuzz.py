@@ -165,6 +165,9 @@ def check_segmentation(s, demo, subtasks):
         assert pos == t
         if s.mode == "once":
             assert sorted(g.label for g in s.segments) == list(range(m))
+        if s.mode == "subset":
+            labels = [g.label for g in s.segments]
+            assert len(set(labels)) == len(labels)
         return
     if s.mode == "fill":
         assert (s.labels >= 0).all()

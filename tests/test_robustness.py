@@ -311,7 +311,7 @@ API_CASES = [
     Case("option", "unknown method", lambda: seg(method="gpu"), ValueError, ["unknown method", "'gpu'", "auto", "direct", "fft"]),
     Case("option", "similarity: unknown metric", lambda: pfcs.similarity(X, X[:5], metric="l2"), ValueError, ["metric", "'l2'", "ccs, sse, cos"]),
     Case("option", "metric name that does not exist", lambda: seg(metric="dtw"), ValueError, ["unknown metric", "'dtw'", "ccs", "sse", "cos", "warp"]),
-    Case("option", "metric None is the default (warp)", lambda: pfcs.segment(X, SUBS, metric=None), "ok", check=lambda r: r.metric == "warp" and r.mode == "once"),
+    Case("option", "metric None is the default (warp)", lambda: pfcs.segment(X, SUBS, metric=None), "ok", check=lambda r: r.metric == "warp" and r.mode == "subset"),
     Case("option", "a paper mode alone means the paper's metric", lambda: pfcs.segment(X, SUBS, mode="gaps"), "ok", check=lambda r: r.metric == "cos"),
     Case("option", "warp: a paper mode", lambda: warp(mode="fill"), ValueError, ["unknown mode", "'fill'", "once", "repeat"]),
     Case("option", "warp: stride 0", lambda: warp(stride=0), ValueError, ["stride", "positive integer"]),

@@ -472,7 +472,7 @@ def segment_many(
     subtasks : mapping name -> array_like or path, or a sequence of arrays
         As for :func:`pfcs.segment`; paths are loaded here, once.
     metric, mode, method : str
-        As for :func:`pfcs.segment` (defaults: ``"warp"``, ``"once"``).
+        As for :func:`pfcs.segment` (defaults: ``"warp"``, ``"subset"``).
     progress : bool, default True
         A progress bar on stderr (tqdm if installed, else a counter); only on a terminal.
     client : dask.distributed.Client or str, optional

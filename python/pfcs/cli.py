@@ -299,7 +299,8 @@ def parser() -> argparse.ArgumentParser:
                    help="warp: one-stage time warping of whole sub-tasks (default, pfcs's method); "
                         "cos, sse, ccs: the paper's sliding-window metrics")
     s.add_argument("--mode", choices=MODES + WARP_MODES, default=None,
-                   help="warp: once (default; each sub-task exactly once) or repeat; the paper's metrics: "
+                   help="warp: subset (default; each sub-task at most once, unused ones take no samples), once (each exactly once) "
+                        "or repeat; the paper's metrics: "
                         "fill (default; label every sample) or gaps (each sub-task at most once)")
     s.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed; same numbers to rounding (default: auto)")
     s.add_argument("--features", choices=FEATURES, default=None,
@@ -325,7 +326,7 @@ def parser() -> argparse.ArgumentParser:
                    help="a sub-task demonstration (repeat for each sub-task)")
     b.add_argument("--metric", choices=ALL_METRICS, default=None, help="warp (default) or the paper's cos, sse, ccs")
     b.add_argument("--mode", choices=MODES + WARP_MODES, default=None,
-                   help="warp: once (default) or repeat; the paper's metrics: fill (default) or gaps")
+                   help="warp: subset (default), once or repeat; the paper's metrics: fill (default) or gaps")
     b.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed (default: auto)")
     b.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
     b.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")

@@ -34,7 +34,7 @@ METHODS: tuple[str, ...] = tuple(_pfcs.METHODS)
 MAX_EXACT_CLASSES = 12
 #: What :func:`segment` uses when ``metric`` / ``mode`` are not given.
 DEFAULT_METRIC = "warp"
-DEFAULT_MODE = {"warp": "once", **{m: "fill" for m in PAPER_METRICS}}
+DEFAULT_MODE = {"warp": "subset", **{m: "fill" for m in PAPER_METRICS}}
 
 
 class Segment(NamedTuple):
@@ -275,10 +275,10 @@ def segment(
         paper's sliding-window metrics: tangent cosine, negative sum of squared errors, or
         cross-correlation.
     mode : str, optional
-        For ``"warp"``: ``"once"`` (default; every sub-task occurs exactly once, the
-        premise of the paper's gaps mode), ``"repeat"`` (any sub-task any number of
-        times) or ``"subset"`` (each at most once; sub-tasks the task does not contain take
-        no samples). For the paper's metrics: ``"fill"`` (default) labels every sample by the
+        For ``"warp"``: ``"subset"`` (default; each sub-task at most once, the premise of
+        the paper's gaps mode: sub-tasks of the library the task does not contain take no
+        samples), ``"once"`` (every sub-task exactly once) or ``"repeat"`` (any sub-task
+        any number of times). For the paper's metrics: ``"fill"`` (default) labels every sample by the
         best-scoring sub-task; ``"gaps"`` places each sub-task at most once, best first
         (the paper's Algorithm 1), leaving -1 elsewhere.
     method : {"auto", "direct", "fft"}
