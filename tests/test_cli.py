@@ -197,6 +197,11 @@ def test_segment_fetch_h5_defaults_to_position_and_gripper_log(shared_dir, tmp_p
     assert cli.main(argv) == 0
     text = capsys.readouterr().out
     assert "channels position,gripper_log (the default" in text and "metric warp, mode subset" in text
-    labels = np.array(json.loads(out.read_text())["labels"])
-    report = evaluate.accuracy(labels, ts.ground_truth[task].labels(ts.classes), ts.classes)
-    assert report.overall > 0.95  # the paper's best on these representatives: 91.80
+    truth = ts.ground_truth[task].labels(ts.classes)
+    report = evaluate.accuracy(np.array(json.loads(out.read_text())["labels"]), truth, ts.classes)
+    # 'subset' leaves out the napkin here: its representative (1730996415, 800 idle samples)
+    # is more than twice as long as the napkin's segment, so it fits nowhere (docs/beyond.md)
+    assert report.overall > 0.75 and report.per_class["napkin"] == 0.0
+    assert cli.main(argv + ["--mode", "once"]) == 0  # every sub-task exactly once
+    once = evaluate.accuracy(np.array(json.loads(out.read_text())["labels"]), truth, ts.classes)
+    assert once.overall > 0.95  # the paper's best on these representatives: 91.80
