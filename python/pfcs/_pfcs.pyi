@@ -50,4 +50,5 @@ def warp(
     stride: int,
     order: Optional[list[int]] = None,
     exact_classes: Optional[int] = None,
+    runner_up: bool = True,
 ) -> list[tuple[int, int, int, int, float, float]]: ...

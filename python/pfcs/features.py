@@ -54,7 +54,8 @@ def channel_kind(templates: Sequence[np.ndarray]) -> str:
 
 def _summary(y: np.ndarray) -> np.ndarray:
     """A template's column maxima, minima, first and last row (what :func:`_kinds` needs)."""
-    return np.stack([y.max(axis=0), y.min(axis=0), y[0], y[-1]])
+    cols = np.ascontiguousarray(y.T)  # reductions along rows of a narrow array are slow in NumPy
+    return np.stack([cols.max(axis=1), cols.min(axis=1), y[0], y[-1]])
 
 
 def _kinds(summaries: Sequence[np.ndarray], groups: Sequence[slice]) -> Tuple[str, ...]:
@@ -62,8 +63,8 @@ def _kinds(summaries: Sequence[np.ndarray], groups: Sequence[slice]) -> Tuple[st
     out = []
     for g in groups:
         part = s[:, :, g]
-        extent = float(np.median(np.linalg.norm(part[:, 0] - part[:, 1], axis=1)))
-        returns = float(np.median(np.linalg.norm(part[:, 3] - part[:, 2], axis=1)))
+        extent = _median(np.linalg.norm(part[:, 0] - part[:, 1], axis=1))
+        returns = _median(np.linalg.norm(part[:, 3] - part[:, 2], axis=1))
         same = max(_rms(part[:, 2]), _rms(part[:, 3]), returns) <= SAME_START * extent
         out.append(LEVEL if same and len(s) >= 2 else CHANGE)
     return tuple(out)
@@ -82,9 +83,17 @@ def changes(x: np.ndarray) -> np.ndarray:
     return out
 
 
+def _median(v: np.ndarray) -> float:
+    v = sorted(v.tolist())
+    n = len(v)
+    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
+
+
 def _rms(rows: np.ndarray) -> float:
     """Root mean square distance of the rows to their mean."""
-    return float(np.sqrt(np.mean(np.sum((rows - rows.mean(axis=0)) ** 2, axis=1))))
+    cols = np.ascontiguousarray(rows.T)
+    cols -= cols.mean(axis=1, keepdims=True)
+    return float(np.sqrt(np.einsum("ij,ij->", cols, cols) / max(rows.shape[0], 1)))
 
 
 def _spread(parts: Sequence[np.ndarray]) -> float:

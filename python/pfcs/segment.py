@@ -329,18 +329,18 @@ def segment(
     if metric != "warp" and features is not None:
         raise ValueError("features applies to metric='warp' only (the paper's metrics compare the data as given)")
     features = _choice("auto" if features is None else features, FEATURES, "features")
-    groups = None
+    invariant_done = False
     if _channels_input(demo):
-        from .channels import column_slices, combine
+        from .channels import combine
 
-        groups = list(column_slices(demo).values())
-        demo, subtasks, _ = combine(demo, subtasks)
+        invariant_done = metric == "warp" and features == "auto"
+        demo, subtasks, _ = combine(demo, subtasks, invariant=invariant_done)
     x = as_matrix(demo, "the demonstration")
     names, ys, owner, named = _subtask_arrays(subtasks)
     messages = _template_names(names, owner, named)
     if metric == "warp":
-        if features == "auto":
-            x, ys, _ = invariant(x, ys, groups or [slice(0, x.shape[1])])
+        if features == "auto" and not invariant_done:
+            x, ys, _ = invariant(x, ys, [slice(0, x.shape[1])])  # a plain array: one channel
         return _warp(x, ys, owner, names, messages, mode, method, stride, order)
     if stride is not None:
         raise ValueError("stride applies to metric='warp' only")
@@ -422,38 +422,39 @@ def _order_indices(order, names: tuple[str, ...], mode: str) -> list[int]:
 
 #: Multiples of the automatic stride whose majority decides a chain's order when it is
 #: not given (see :func:`_voted_order`).
-VOTE_RESOLUTIONS = (1, 2, 3)
+VOTE_RESOLUTIONS = (1.5, 2, 2.5)
 #: Frames the automatic stride leaves the shortest template (the core's rule).
 FRAMES_PER_TEMPLATE = 64
 
 
-def _voted_order(x, ys, owner, messages, mode):
-    """The order of the chain by the majority of :data:`VOTE_RESOLUTIONS`, and the rows of
-    the automatic resolution's run.
+def _voted_order(x, ys, owner, messages, mode, resolutions=None):
+    """The order of the chain by the majority of :data:`VOTE_RESOLUTIONS` (a tie goes to
+    the finest).
 
     Why: where two chains explain the demonstration almost equally well, which one is
-    cheapest flips with the discretisation (at one stride of 39 on a table-setting task two
+    cheapest flips with the discretisation (at a stride of 39 on a table-setting task two
     sub-tasks swap and the accuracy drops from 97% to 35%). The order is therefore decided
-    by three resolutions of the templates -- the automatic stride, twice and three times as
-    coarse (together 1.4 times the work of one) -- and a tie goes to the automatic one. The
-    stride given by the user then only sets how finely the boundaries are placed.
+    by three resolutions of the templates, each coarser than the automatic stride, and
+    the chain is then warped at the stride asked for in that order: the stride only sets
+    how finely the boundaries are placed. The three coarse runs cost less than one exact
+    run at the automatic stride, and the ordered one is linear in the sub-tasks.
     """
     s0 = max(1, min(len(y) for y in ys) // FRAMES_PER_TEMPLATE)
     votes: dict = {}
-    first_rows = None
-    for k in VOTE_RESOLUTIONS:
+    finest = None
+    error = None
+    for k in resolutions or VOTE_RESOLUTIONS:
         try:
-            rows = _pfcs.warp(x, ys, owner, messages, mode, s0 * k, None)
-        except ValueError:
-            if first_rows is None:
-                raise  # the automatic resolution itself has no chain: its error says why
-            continue  # too coarse for this demonstration: no vote
-        first_rows = rows if first_rows is None else first_rows
+            rows = _pfcs.warp(x, ys, owner, messages, mode, max(1, round(s0 * k)), None, runner_up=False)
+        except ValueError as e:  # too coarse for this demonstration: no vote
+            error = error or e
+            continue
         key = tuple(r[0] for r in rows)
+        finest = key if finest is None else finest
         votes[key] = votes.get(key, 0) + 1
-    auto = tuple(r[0] for r in first_rows)
-    best = max(votes, key=lambda o: (votes[o], o == auto))
-    return list(best), first_rows, s0
+    if finest is None:
+        return None  # no coarse resolution has a chain: the exact run at the stride decides
+    return list(max(votes, key=lambda o: (votes[o], o == finest)))
 
 
 def _warp(x, ys, owner, names, messages, mode, method, stride, order=None) -> Segmentation:
@@ -463,16 +464,12 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None) -> Se
         raise ValueError(f"stride must be a positive integer (or None for the automatic rule), got {stride!r}")
     if isinstance(order, str) and order != "exact":
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
-    rows = None
+    classes = None
     if order is None and mode != "repeat" and len(names) <= MAX_EXACT_CLASSES:
-        order, auto_rows, s0 = _voted_order(x, ys, owner, messages, mode)
-        if stride in (0, s0) and [r[0] for r in auto_rows] == order:
-            rows = auto_rows  # the automatic run already follows the majority's order
-        classes = order
-    else:
-        classes = None if order in (None, "exact") else _order_indices(order, names, mode)
-    if rows is None:
-        rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes)
+        classes = _voted_order(x, ys, owner, messages, mode)
+    elif order not in (None, "exact"):
+        classes = _order_indices(order, names, mode)
+    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes)
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
     for cls, _tpl, start, stop, cost, conf in rows:

@@ -133,6 +133,10 @@ pub struct Warper {
     /// [`MAX_ONCE_CLASSES`], the default); above, Lagrangian relaxation. Lowered only to
     /// compare the two.
     pub exact_classes: usize,
+    /// Whether each segment's [`WarpSegment::runner_up`] (its confidence) is computed: about
+    /// as much work again as a repeat chain. Off (`runner_up` is NaN) where only the chain
+    /// is wanted, as when several resolutions vote on its order.
+    pub runner_up: bool,
 }
 
 impl Default for Warper {
@@ -142,6 +146,7 @@ impl Default for Warper {
             stride: 0,
             order: None,
             exact_classes: MAX_ONCE_CLASSES,
+            runner_up: true,
         }
     }
 }
@@ -213,7 +218,11 @@ impl Warper {
                     .filter(|&j| classes[j] != classes[template])
                     .map(|j| yv[j])
                     .collect();
-                let runner_up = best_single(x.slice(ndarray::s![a..b, ..]), &others);
+                let runner_up = if self.runner_up {
+                    best_single(x.slice(ndarray::s![a..b, ..]), &others)
+                } else {
+                    f64::NAN
+                };
                 WarpSegment {
                     class: classes[template],
                     template,
@@ -367,6 +376,40 @@ impl Frames {
         }
     }
 
+    /// Squared distances of sample `xk` to the frames of template `j` (the same operations
+    /// in the same order as [`Frames::distances`]).
+    fn distances_of(&self, j: usize, xk: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.distances_of_avx2(j, xk, out) };
+        }
+        self.distances_of_portable(j, xk, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn distances_of_avx2(&self, j: usize, xk: &[f64], out: &mut [f64]) {
+        self.distances_of_portable(j, xk, out)
+    }
+
+    #[inline(always)]
+    fn distances_of_portable(&self, j: usize, xk: &[f64], out: &mut [f64]) {
+        let (o, len) = (self.offset[j], self.lens[j]);
+        for (c, (&xc, col)) in xk.iter().zip(&self.columns).enumerate() {
+            let col = &col[o..o + len];
+            if c == 0 {
+                for (v, &y) in out.iter_mut().zip(col) {
+                    *v = (xc - y) * (xc - y);
+                }
+            } else {
+                for (v, &y) in out.iter_mut().zip(col) {
+                    *v += (xc - y) * (xc - y);
+                }
+            }
+        }
+    }
+
     /// Squared distances of sample `xk` to every frame.
     #[inline(always)]
     fn distances(&self, xk: &[f64], out: &mut [f64]) {
@@ -407,6 +450,36 @@ fn relax(a: &[f64], b: &mut [f64], dist: &[f64], entry: f64) {
         .zip(skip.iter().zip(step).zip(stay))
     {
         *bb = min(k, min(p, s)) + dd;
+    }
+}
+
+/// One step of the step pattern run backwards (for [`Chain::start_of`]):
+/// `out[m] = dist[m] + min(rev[m], rev[m+1], rev[m+2])` (`rev` has two trailing infinities).
+fn back_step(rev: &[f64], out: &mut [f64], dist: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { back_step_avx2(rev, out, dist) };
+    }
+    back_step_portable(rev, out, dist)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn back_step_avx2(rev: &[f64], out: &mut [f64], dist: &[f64]) {
+    back_step_portable(rev, out, dist)
+}
+
+#[inline(always)]
+fn back_step_portable(rev: &[f64], out: &mut [f64], dist: &[f64]) {
+    let len = out.len();
+    let (stay, step, skip) = (&rev[..len], &rev[1..len + 1], &rev[2..len + 2]);
+    for ((o, &dd), ((&s, &p), &k)) in out
+        .iter_mut()
+        .zip(dist)
+        .zip(stay.iter().zip(step).zip(skip))
+    {
+        *o = s.min(p).min(k) + dd;
     }
 }
 
@@ -742,31 +815,19 @@ impl Chain {
     ) -> usize {
         // Forward and backward sums of the same terms differ by rounding only.
         let reached = target + 1e-12 * target.abs() + f64::MIN_POSITIVE;
-        let (o, len) = (self.frames.offset[j], self.frames.lens[j]);
+        let len = self.frames.lens[j];
         let inf = f64::INFINITY;
         let (mut rev, mut nxt) = (vec![inf; len + 2], vec![inf; len + 2]);
         let mut dist = vec![0.0; len];
         let (mut best, mut start) = (inf, last);
         for a in (0..=last).rev() {
-            let xa = &xs[a * d..(a + 1) * d];
-            for (m, dm) in dist.iter_mut().enumerate() {
-                *dm = xa
-                    .iter()
-                    .zip(&self.frames.columns)
-                    .map(|(&xc, col)| (xc - col[o + m]) * (xc - col[o + m]))
-                    .sum();
-            }
-            for m in 0..len {
-                let come = if a == last {
-                    if m == len - 1 {
-                        0.0
-                    } else {
-                        inf
-                    }
-                } else {
-                    rev[m].min(rev[m + 1]).min(rev[m + 2])
-                };
-                nxt[m] = come + dist[m];
+            self.frames
+                .distances_of(j, &xs[a * d..(a + 1) * d], &mut dist);
+            if a == last {
+                nxt[..len].fill(inf);
+                nxt[len - 1] = dist[len - 1]; // 0 + dist: the segment ends on the last frame
+            } else {
+                back_step(&rev, &mut nxt[..len], &dist);
             }
             std::mem::swap(&mut rev, &mut nxt);
             let total = rev[0] + before(a);

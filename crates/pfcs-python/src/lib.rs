@@ -232,14 +232,15 @@ fn labels<'py>(
 /// One warped segment: (class, template, start, stop, cost, confidence).
 type WarpRow = (usize, usize, usize, usize, f64, f64);
 
-/// warp(demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None)
+/// warp(demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=True)
 ///     -> [(class, template, start, stop, cost, confidence)]
 ///
 /// One-stage dynamic time warping of class-labelled templates over the demonstration;
 /// `order`: the classes in the order performed, if known; `exact_classes`: most classes
-/// solved by the exact programme (tests lower it to reach the relaxation on small inputs).
+/// solved by the exact programme (tests lower it to reach the relaxation on small inputs);
+/// `runner_up=False` skips the confidences (each then 0), when only the chain is wanted.
 #[pyfunction]
-#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None))]
+#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true))]
 #[allow(clippy::too_many_arguments)]
 fn warp<'py>(
     py: Python<'py>,
@@ -251,12 +252,14 @@ fn warp<'py>(
     stride: usize,
     order: Option<Vec<usize>>,
     exact_classes: Option<usize>,
+    runner_up: bool,
 ) -> PyResult<Vec<WarpRow>> {
     let warper = Warper {
         occurrence: parse::<Occurrence>(occurrence)?,
         stride,
         order,
         exact_classes: exact_classes.unwrap_or(pfcs_core::MAX_ONCE_CLASSES),
+        runner_up,
     };
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
