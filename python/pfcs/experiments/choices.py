@@ -240,7 +240,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
         import sys
 
-        doc = {"command": "python -m pfcs.experiments.choices " + " ".join(sys.argv[1:] if argv is None else argv),
+        import shlex
+
+        doc = {"command": "python -m pfcs.experiments.choices " + shlex.join(sys.argv[1:] if argv is None else argv),
                "results": to_dict(results)}
         with open(a.json, "w") as f:
             json.dump(doc, f, indent=1)
