@@ -427,7 +427,7 @@ VOTE_RESOLUTIONS = (1.5, 2, 2.5)
 FRAMES_PER_TEMPLATE = 64
 
 
-def _voted_order(x, ys, owner, messages, mode, resolutions=None):
+def _voted_order(x, ys, owner, messages, mode):
     """The order of the chain by the majority of :data:`VOTE_RESOLUTIONS` (a tie goes to
     the finest).
 
@@ -436,22 +436,22 @@ def _voted_order(x, ys, owner, messages, mode, resolutions=None):
     sub-tasks swap and the accuracy drops from 97% to 35%). The order is therefore decided
     by three resolutions of the templates, each coarser than the automatic stride, and
     the chain is then warped at the stride asked for in that order: the stride only sets
-    how finely the boundaries are placed. The three coarse runs cost less than one exact
-    run at the automatic stride, and the ordered one is linear in the sub-tasks.
+    how finely the boundaries are placed. The resolutions run coarsest first, and once
+    two agree the third cannot change the majority, so it is skipped: usually the vote
+    costs less than half of one exact run at the automatic stride.
     """
     s0 = max(1, min(len(y) for y in ys) // FRAMES_PER_TEMPLATE)
     votes: dict = {}
     finest = None
-    error = None
-    for k in resolutions or VOTE_RESOLUTIONS:
+    for k in sorted(VOTE_RESOLUTIONS, reverse=True):
         try:
             rows = _pfcs.warp(x, ys, owner, messages, mode, max(1, round(s0 * k)), None, runner_up=False)
-        except ValueError as e:  # too coarse for this demonstration: no vote
-            error = error or e
+        except ValueError:  # too coarse for this demonstration: no vote
             continue
-        key = tuple(r[0] for r in rows)
-        finest = key if finest is None else finest
-        votes[key] = votes.get(key, 0) + 1
+        finest = tuple(r[0] for r in rows)
+        votes[finest] = votes.get(finest, 0) + 1
+        if votes[finest] > len(VOTE_RESOLUTIONS) // 2:
+            return list(finest)  # a majority already
     if finest is None:
         return None  # no coarse resolution has a chain: the exact run at the stride decides
     return list(max(votes, key=lambda o: (votes[o], o == finest)))
