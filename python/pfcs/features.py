@@ -49,25 +49,15 @@ def channel_kind(templates: Sequence[np.ndarray]) -> str:
     templates = [y for y in templates if len(y)]
     if len(templates) < 2:
         return CHANGE
-    return _kinds([_summary(y) for y in templates], [slice(0, templates[0].shape[1])])[0]
-
-
-def _summary(y: np.ndarray) -> np.ndarray:
-    """A template's column maxima, minima, first and last row (what :func:`_kinds` needs)."""
-    cols = np.ascontiguousarray(y.T)  # reductions along rows of a narrow array are slow in NumPy
-    return np.stack([cols.max(axis=1), cols.min(axis=1), y[0], y[-1]])
-
-
-def _kinds(summaries: Sequence[np.ndarray], groups: Sequence[slice]) -> Tuple[str, ...]:
-    s = np.stack(summaries)  # (templates, 4, columns)
-    out = []
-    for g in groups:
-        part = s[:, :, g]
-        extent = _median(np.linalg.norm(part[:, 0] - part[:, 1], axis=1))
-        returns = _median(np.linalg.norm(part[:, 3] - part[:, 2], axis=1))
-        same = max(_rms(part[:, 2]), _rms(part[:, 3]), returns) <= SAME_START * extent
-        out.append(LEVEL if same and len(s) >= 2 else CHANGE)
-    return tuple(out)
+    extents = []
+    for y in templates:
+        cols = np.ascontiguousarray(y.T)  # reductions along rows of a narrow array are slow in NumPy
+        extents.append(float(np.sqrt(((cols.max(axis=1) - cols.min(axis=1)) ** 2).sum())))
+    starts = np.array([y[0] for y in templates])
+    ends = np.array([y[-1] for y in templates])
+    returns = np.sqrt(((ends - starts) ** 2).sum(axis=1))
+    same = max(_rms(starts), _rms(ends), _median(returns)) <= SAME_START * _median(np.array(extents))
+    return LEVEL if same else CHANGE
 
 
 def changes(x: np.ndarray) -> np.ndarray:
@@ -114,7 +104,7 @@ def invariant(
     arrays = [demo, *templates]
     if any(a.ndim != 2 or a.shape[1] != demo.shape[1] for a in arrays):
         return demo, list(templates), ()  # the core names what is wrong
-    kinds = _kinds([_summary(y) for y in templates if len(y)], groups)
+    kinds = tuple(channel_kind([y[:, g] for y in templates]) for g in groups)
     if len(groups) == 1 and kinds[0] == CHANGE:
         return changes(demo), [changes(y) for y in templates], kinds
     x_parts, y_parts = [], [[] for _ in templates]
