@@ -51,4 +51,7 @@ def warp(
     order: Optional[list[int]] = None,
     exact_classes: Optional[int] = None,
     runner_up: bool = True,
+    features: str = "raw",
+    channels: Optional[list[tuple[int, int]]] = None,
+    vote: bool = False,
 ) -> list[tuple[int, int, int, int, float, float]]: ...

@@ -313,7 +313,7 @@ def channel_scales(templates: Sequence[Mapping]) -> Dict[str, float]:
     return out
 
 
-def combine(demo: Any, subtasks: Any, *, invariant: bool = False) -> Tuple[Any, Any, Dict[str, float]]:
+def combine(demo: Any, subtasks: Any, *, scaled: bool = True) -> Tuple[Any, Any, Dict[str, float]]:
     """Turn a multi-channel demonstration and its sub-tasks into plain ``(T, D)`` matrices.
 
     Parameters
@@ -323,11 +323,9 @@ def combine(demo: Any, subtasks: Any, *, invariant: bool = False) -> Tuple[Any, 
     subtasks : mapping name -> sub-task (or a sequence of sub-tasks)
         Each sub-task is an array, a Mapping / Demonstration of channels, or a list of
         those (several demonstrations of the same sub-task; all of them enter the scales).
-    invariant : bool, default False
-        First turn each channel into what :mod:`pfcs.features` decides from the templates
-        (its level, or its changes from sample to sample), then scale by the spread of
-        that; what ``metric="warp"`` compares by default. Plain arrays are returned as
-        they are.
+    scaled : bool, default True
+        False: the channels side by side as they are (every scale 1), for a caller that
+        scales them itself (the default warp scales each channel after its features).
 
     Returns
     -------
@@ -437,31 +435,11 @@ def combine(demo: Any, subtasks: Any, *, invariant: bool = False) -> Tuple[Any, 
                     "a channel must have the same columns everywhere"
                 )
         templates.append(Y)
-    if invariant:
-        from .features import CHANGE, _spread, channel_kind, changes
-
-        order = sorted(D.names)
-        moving = {c for c in order if channel_kind([Y[c] for Y in templates]) == CHANGE}
-        seen: Dict[int, Dict[str, np.ndarray]] = {}
-
-        def channel(d: Demonstration, c: str) -> np.ndarray:
-            if c not in moving:
-                return d[c]
-            cache = seen.setdefault(id(d), {})
-            if c not in cache:
-                cache[c] = changes(d[c])
-            return cache[c]
-
-        scales = {c: _spread([channel(Y, c) for Y in templates]) for c in order}
-    else:
-        scales = channel_scales(templates)
-        order = list(scales)
-
-        def channel(d: Demonstration, c: str) -> np.ndarray:
-            return d[c]
+    scales = channel_scales(templates) if scaled else {c: 1.0 for c in sorted(D.names)}
+    order = list(scales)
 
     def matrix(d: Demonstration) -> np.ndarray:
-        return np.ascontiguousarray(np.concatenate([channel(d, c) / scales[c] for c in order], axis=1))
+        return np.ascontiguousarray(np.concatenate([d[c] / scales[c] if scaled else d[c] for c in order], axis=1))
 
     X = matrix(D)
     it = iter(templates)

@@ -27,7 +27,9 @@ level (the templates then show that where the arm is is consistent).
 
 Each channel is then divided by its spread in the (transformed) templates, as
 :func:`pfcs.channels.combine` does, so no weight is chosen. The demonstration being
-segmented never enters a decision.
+segmented never enters a decision. The rule is computed by the core
+(``pfcs_core::invariant``, ``crates/pfcs-core/src/features.rs``), so Rust programs get the
+same default (``pfcs_core::WarpSegmenter``).
 """
 
 from __future__ import annotations
@@ -36,8 +38,11 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
+from . import _pfcs
+
 #: A channel whose templates start and end in one state, to this fraction of the
-#: channel's extent within a template, keeps its level (see the module docstring).
+#: channel's extent within a template, keeps its level (see the module docstring;
+#: ``pfcs_core::SAME_STATE``).
 SAME_START = 0.1
 #: The choices of ``segment(..., features=...)`` for ``metric="warp"``.
 FEATURES = ("auto", "raw")
@@ -45,74 +50,32 @@ LEVEL, CHANGE = "level", "change"
 
 
 def channel_kind(templates: Sequence[np.ndarray]) -> str:
-    """``"level"`` or ``"change"`` for one channel, from its templates alone."""
-    templates = [y for y in templates if len(y)]
-    if len(templates) < 2:
+    """``"level"`` or ``"change"`` for one channel (``(t, d)`` arrays), from its templates alone."""
+    templates = [np.asarray(y, dtype=np.float64) for y in templates]
+    if not templates:
         return CHANGE
-    extents = []
-    for y in templates:
-        cols = np.ascontiguousarray(y.T)  # reductions along rows of a narrow array are slow in NumPy
-        extents.append(float(np.sqrt(((cols.max(axis=1) - cols.min(axis=1)) ** 2).sum())))
-    starts = np.array([y[0] for y in templates])
-    ends = np.array([y[-1] for y in templates])
-    returns = np.sqrt(((ends - starts) ** 2).sum(axis=1))
-    same = max(_rms(starts), _rms(ends), _median(returns)) <= SAME_START * _median(np.array(extents))
-    return LEVEL if same else CHANGE
+    return invariant(templates[0], templates, [slice(0, templates[0].shape[1])])[2][0]
 
 
 def changes(x: np.ndarray) -> np.ndarray:
-    """First differences of the rows, the first row zero (the length is kept).
-
-    A NaN or inf at row ``k`` makes row ``k`` non-finite (row 0 too), so the core's error
-    still names the row where the bad value is."""
+    """First differences of the rows, the first row ``x[0] - x[0]`` (zero, or NaN where
+    ``x[0]`` is not finite, so a bad value's row stays bad); the length is kept."""
     out = np.empty_like(x)
-    if len(x) == 0:
-        return out
-    out[0] = x[0] - x[0]
-    np.subtract(x[1:], x[:-1], out=out[1:])
+    if len(x):
+        out[0] = x[0] - x[0]
+        np.subtract(x[1:], x[:-1], out=out[1:])
     return out
-
-
-def _median(v: np.ndarray) -> float:
-    v = sorted(v.tolist())
-    n = len(v)
-    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
-
-
-def _rms(rows: np.ndarray) -> float:
-    """Root mean square distance of the rows to their mean."""
-    cols = np.ascontiguousarray(rows.T)
-    cols -= cols.mean(axis=1, keepdims=True)
-    return float(np.sqrt(np.einsum("ij,ij->", cols, cols) / max(rows.shape[0], 1)))
-
-
-def _spread(parts: Sequence[np.ndarray]) -> float:
-    """:func:`_rms` of the pooled rows, the scale a channel is divided by (1 where it is 0)."""
-    s = _rms(np.concatenate(parts))
-    return s if s > 0 and np.isfinite(s) else 1.0
 
 
 def invariant(
     demo: np.ndarray, templates: Sequence[np.ndarray], groups: Sequence[slice]
 ) -> Tuple[np.ndarray, List[np.ndarray], Tuple[str, ...]]:
-    """The demonstration and templates as :func:`channel_kind` decides, channel by channel.
+    """The demonstration and templates as the rule decides, channel by channel (the core's
+    ``pfcs_core::invariant``, which :func:`pfcs.segment` uses).
 
     ``groups`` are the column slices of the channels (one slice covering every column for
     a plain array). Returns the transformed demonstration, templates and each channel's
     kind. With several channels each is divided by its spread in the transformed templates.
     """
-    arrays = [demo, *templates]
-    if any(a.ndim != 2 or a.shape[1] != demo.shape[1] for a in arrays):
-        return demo, list(templates), ()  # the core names what is wrong
-    kinds = tuple(channel_kind([y[:, g] for y in templates]) for g in groups)
-    if len(groups) == 1 and kinds[0] == CHANGE:
-        return changes(demo), [changes(y) for y in templates], kinds
-    x_parts, y_parts = [], [[] for _ in templates]
-    for g, kind in zip(groups, kinds):
-        f = changes if kind == CHANGE else (lambda a: a)
-        ys = [f(y[:, g]) for y in templates]
-        scale = _spread(ys) if len(groups) > 1 else 1.0
-        x_parts.append(f(demo[:, g]) / scale)
-        for parts, y in zip(y_parts, ys):
-            parts.append(y / scale)
-    return np.hstack(x_parts), [np.hstack(p) for p in y_parts], kinds
+    x, ys, kinds = _pfcs.invariant(demo, list(templates), [(g.start, g.stop) for g in groups])
+    return x, ys, tuple(kinds)

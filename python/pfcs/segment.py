@@ -12,7 +12,7 @@ from typing import Any, NamedTuple, Optional, Union
 import numpy as np
 
 from . import _pfcs
-from .features import FEATURES, invariant
+from .features import FEATURES
 
 ArrayLike = Any
 Subtasks = Union[Sequence[ArrayLike], Mapping[str, Union[ArrayLike, Sequence[ArrayLike]]]]
@@ -29,9 +29,6 @@ MODES: tuple[str, ...] = tuple(_pfcs.MODES)
 #: or at most once (a library with sub-tasks the task does not use).
 WARP_MODES: tuple[str, ...] = tuple(_pfcs.OCCURRENCES)
 METHODS: tuple[str, ...] = tuple(_pfcs.METHODS)
-#: Most sub-tasks ``"once"`` / ``"subset"`` solve exactly with the order unknown (2^C chain
-#: states); above it a relaxation is used.
-MAX_EXACT_CLASSES = 12
 #: What :func:`segment` uses when ``metric`` / ``mode`` are not given.
 DEFAULT_METRIC = "warp"
 DEFAULT_MODE = {"warp": "subset", **{m: "fill" for m in PAPER_METRICS}}
@@ -329,19 +326,18 @@ def segment(
     if metric != "warp" and features is not None:
         raise ValueError("features applies to metric='warp' only (the paper's metrics compare the data as given)")
     features = _choice("auto" if features is None else features, FEATURES, "features")
-    invariant_done = False
+    channels = None
     if _channels_input(demo):
-        from .channels import combine
+        from .channels import column_slices, combine
 
-        invariant_done = metric == "warp" and features == "auto"
-        demo, subtasks, _ = combine(demo, subtasks, invariant=invariant_done)
+        channels = [(g.start, g.stop) for g in column_slices(demo).values()]
+        # the default warp scales each channel after its features: no scaling twice
+        demo, subtasks, _ = combine(demo, subtasks, scaled=not (metric == "warp" and features == "auto"))
     x = as_matrix(demo, "the demonstration")
     names, ys, owner, named = _subtask_arrays(subtasks)
     messages = _template_names(names, owner, named)
     if metric == "warp":
-        if features == "auto" and not invariant_done:
-            x, ys, _ = invariant(x, ys, [slice(0, x.shape[1])])  # a plain array: one channel
-        return _warp(x, ys, owner, names, messages, mode, method, stride, order)
+        return _warp(x, ys, owner, names, messages, mode, method, stride, order, features, channels)
     if stride is not None:
         raise ValueError("stride applies to metric='warp' only")
     if order is not None:
@@ -420,56 +416,18 @@ def _order_indices(order, names: tuple[str, ...], mode: str) -> list[int]:
     return out
 
 
-#: Multiples of the automatic stride whose majority decides a chain's order when it is
-#: not given (see :func:`_voted_order`).
-VOTE_RESOLUTIONS = (1.5, 2, 2.5)
-#: Frames the automatic stride leaves the shortest template (the core's rule).
-FRAMES_PER_TEMPLATE = 64
-
-
-def _voted_order(x, ys, owner, messages, mode):
-    """The order of the chain by the majority of :data:`VOTE_RESOLUTIONS` (a tie goes to
-    the finest).
-
-    Why: where two chains explain the demonstration almost equally well, which one is
-    cheapest flips with the discretisation (at a stride of 39 on a table-setting task two
-    sub-tasks swap and the accuracy drops from 97% to 35%). The order is therefore decided
-    by three resolutions of the templates, each coarser than the automatic stride, and
-    the chain is then warped at the stride asked for in that order: the stride only sets
-    how finely the boundaries are placed. The resolutions run coarsest first, and once
-    two agree the third cannot change the majority, so it is skipped: usually the vote
-    costs less than half of one exact run at the automatic stride.
-    """
-    s0 = max(1, min(len(y) for y in ys) // FRAMES_PER_TEMPLATE)
-    votes: dict = {}
-    finest = None
-    for k in sorted(VOTE_RESOLUTIONS, reverse=True):
-        try:
-            rows = _pfcs.warp(x, ys, owner, messages, mode, max(1, round(s0 * k)), None, runner_up=False)
-        except ValueError:  # too coarse for this demonstration: no vote
-            continue
-        finest = tuple(r[0] for r in rows)
-        votes[finest] = votes.get(finest, 0) + 1
-        if votes[finest] > len(VOTE_RESOLUTIONS) // 2:
-            return list(finest)  # a majority already
-    if finest is None:
-        return None  # no coarse resolution has a chain: the exact run at the stride decides
-    return list(max(votes, key=lambda o: (votes[o], o == finest)))
-
-
-def _warp(x, ys, owner, names, messages, mode, method, stride, order=None) -> Segmentation:
+def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, features="auto", channels=None) -> Segmentation:
+    """The core's ``WarpSegmenter``: the default features per channel, and with the order not
+    given (up to 12 sub-tasks, not 'repeat') the majority order of three resolutions."""
     if stride is None:
         stride = 0
     elif isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
         raise ValueError(f"stride must be a positive integer (or None for the automatic rule), got {stride!r}")
     if isinstance(order, str) and order != "exact":
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
-    classes = None
-    if order is None and mode != "repeat" and len(names) <= MAX_EXACT_CLASSES:
-        classes = _voted_order(x, ys, owner, messages, mode)
-    elif order not in (None, "exact"):
-        classes = _order_indices(order, names, mode)
-    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes)
+    classes = None if order in (None, "exact") else _order_indices(order, names, mode)
+    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes,
+                      features=features, channels=channels, vote=order is None)
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
     for cls, _tpl, start, stop, cost, conf in rows:

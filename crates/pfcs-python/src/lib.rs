@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2}
 use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 
-use pfcs_core::{Method, Metric, Mode, Occurrence, Segmenter, Warper};
+use pfcs_core::{Features, Method, Metric, Mode, Occurrence, Segmenter, WarpSegmenter, Warper};
 
 /// jemalloc, configured to hand freed pages back to the kernel lazily (`MADV_FREE`, never
 /// forced): the kernel takes them when it needs memory, and until then the next call reuses
@@ -238,9 +238,11 @@ type WarpRow = (usize, usize, usize, usize, f64, f64);
 /// One-stage dynamic time warping of class-labelled templates over the demonstration;
 /// `order`: the classes in the order performed, if known; `exact_classes`: most classes
 /// solved by the exact programme (tests lower it to reach the relaxation on small inputs);
-/// `runner_up=False` skips the confidences (each then 0), when only the chain is wanted.
+/// `runner_up=False` skips the confidences (each then 0), when only the chain is wanted;
+/// `features` ("raw" or "auto"), `channels` (column ranges) and `vote` (the order by the
+/// majority of three resolutions) make it pfcs's default method (`WarpSegmenter`).
 #[pyfunction]
-#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true))]
+#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false))]
 #[allow(clippy::too_many_arguments)]
 fn warp<'py>(
     py: Python<'py>,
@@ -253,6 +255,9 @@ fn warp<'py>(
     order: Option<Vec<usize>>,
     exact_classes: Option<usize>,
     runner_up: bool,
+    features: &str,
+    channels: Option<Vec<(usize, usize)>>,
+    vote: bool,
 ) -> PyResult<Vec<WarpRow>> {
     let warper = Warper {
         occurrence: parse::<Occurrence>(occurrence)?,
@@ -261,15 +266,73 @@ fn warp<'py>(
         exact_classes: exact_classes.unwrap_or(pfcs_core::MAX_ONCE_CLASSES),
         runner_up,
     };
+    let segmenter = WarpSegmenter {
+        warper,
+        vote,
+        features: parse::<Features>(features)?,
+        channels: channels
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(a, b)| a..b)
+            .collect(),
+    };
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
     let segs = py
-        .detach(|| compute(false, || warper.segment(x, &ys, &classes)))
+        .detach(|| compute(false, || segmenter.segment(x, &ys, &classes)))
         .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     Ok(segs
         .into_iter()
         .map(|s| (s.class, s.template, s.start, s.stop, s.cost, s.confidence()))
         .collect())
+}
+
+/// The transformed demonstration, templates and each channel's kind ("level" or "change").
+type Invariant<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Vec<Bound<'py, PyArray2<f64>>>,
+    Vec<&'static str>,
+);
+
+/// invariant(demo, templates, channels=None) -> (demo, templates, kinds)
+///
+/// What the default warp compares (`pfcs_core::invariant`): per channel (column ranges;
+/// None: one channel) its level or its changes, decided from the templates alone.
+#[pyfunction]
+#[pyo3(signature = (demo, templates, channels=None))]
+fn invariant<'py>(
+    py: Python<'py>,
+    demo: PyReadonlyArray2<'py, f64>,
+    templates: Vec<PyReadonlyArray2<'py, f64>>,
+    channels: Option<Vec<(usize, usize)>>,
+) -> PyResult<Invariant<'py>> {
+    let x = demo.as_array();
+    let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
+    let d = x.ncols();
+    let groups: Vec<std::ops::Range<usize>> = channels
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(a, b)| a..b)
+        .collect();
+    if ys.iter().any(|y| y.ncols() != d) || groups.iter().any(|r| r.start >= r.end || r.end > d) {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "invariant: every template needs the demonstration's columns, and every channel a \
+             non-empty column range within them",
+        ));
+    }
+    let (tx, tys, kinds) = py.detach(|| pfcs_core::invariant(x, &ys, &groups));
+    let names = kinds
+        .into_iter()
+        .map(|k| match k {
+            pfcs_core::Kind::Level => "level",
+            pfcs_core::Kind::Change => "change",
+        })
+        .collect();
+    Ok((
+        tx.into_pyarray(py),
+        tys.into_iter().map(|y| y.into_pyarray(py)).collect(),
+        names,
+    ))
 }
 
 /// score_matrix(curves, demo_len) -> ndarray
@@ -329,6 +392,7 @@ fn _pfcs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(score_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(labels, m)?)?;
     m.add_function(wrap_pyfunction!(warp, m)?)?;
+    m.add_function(wrap_pyfunction!(invariant, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add("OCCURRENCES", Occurrence::NAMES.to_vec())?;
     m.add("METRICS", Metric::NAMES.to_vec())?;

@@ -1,0 +1,199 @@
+//! pfcs's default method: the [`Warper`] on the features of [`crate::features`], with the
+//! order of the chain, where it is not given, the majority of three resolutions.
+//!
+//! Why the vote: where two chains explain the demonstration almost equally well, which one
+//! is cheapest flips with the discretisation (on a table-setting task with all
+//! demonstrations, strides 4, 21, 31, 34 and 39 swapped two sub-tasks, 35-58% against 97%
+//! at the automatic stride). The order is therefore the majority of the exact chains at
+//! [`VOTE_RESOLUTIONS`] times the automatic stride, and the chain is then warped in that
+//! order at the stride asked for, which only sets how finely the boundaries are placed.
+//! The resolutions run coarsest first, and once two agree the third cannot change the
+//! majority, so it is skipped; a tie goes to the finest.
+
+use std::ops::Range;
+
+use ndarray::ArrayView2;
+
+use crate::error::Result;
+use crate::features::{invariant, Features};
+use crate::warp::{auto_stride, Occurrence, WarpSegment, Warper, MAX_ONCE_CLASSES};
+
+/// Multiples of the automatic stride whose majority decides the order (chosen on the
+/// table-setting task with a published ground truth; (1, 2, 3) gives the same there).
+pub const VOTE_RESOLUTIONS: [f64; 3] = [1.5, 2.0, 2.5];
+
+/// The default segmentation by warping.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct WarpSegmenter {
+    /// The engine: occurrence, stride, a known order.
+    pub warper: Warper,
+    /// With the order not given (and at most [`MAX_ONCE_CLASSES`] classes, not
+    /// [`Occurrence::Repeat`]): the order by the majority of [`VOTE_RESOLUTIONS`]; `false`
+    /// takes the optimal chain at the one stride.
+    pub vote: bool,
+    /// What is compared.
+    pub features: Features,
+    /// The column ranges of the channels; empty: one channel of every column.
+    pub channels: Vec<Range<usize>>,
+}
+
+impl Default for WarpSegmenter {
+    fn default() -> Self {
+        WarpSegmenter {
+            warper: Warper {
+                occurrence: Occurrence::Subset,
+                ..Warper::default()
+            },
+            vote: true,
+            features: Features::Auto,
+            channels: Vec::new(),
+        }
+    }
+}
+
+/// `v` rounded to the nearest integer, halves to even (as Python's `round`).
+fn round_half_even(v: f64) -> usize {
+    let r = v.round();
+    let r = if (v - v.trunc()).abs() == 0.5 && r % 2.0 != 0.0 {
+        r - v.signum()
+    } else {
+        r
+    };
+    r.max(1.0) as usize
+}
+
+impl WarpSegmenter {
+    /// Explains `demo` as a chain of `templates` (class `classes[i]`), as [`Warper::segment`]
+    /// does, on the default features and with the voted order.
+    pub fn segment(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<Vec<WarpSegment>> {
+        let transformed = (self.features == Features::Auto && self.shapes_agree(demo, templates))
+            .then(|| invariant(demo, templates, &self.channels));
+        let (x, ys): (ArrayView2<f64>, Vec<ArrayView2<f64>>) = match &transformed {
+            Some((x, ys, _)) => (x.view(), ys.iter().map(|y| y.view()).collect()),
+            None => (demo, templates.to_vec()),
+        };
+        let n_classes = classes.iter().max().map_or(0, |c| c + 1);
+        let mut warper = self.warper.clone();
+        if warper.order.is_none()
+            && self.vote
+            && warper.occurrence != Occurrence::Repeat
+            && n_classes <= MAX_ONCE_CLASSES
+            && !ys.is_empty()
+        {
+            warper.order = self.voted_order(x, &ys, classes);
+        }
+        warper.segment(x, &ys, classes)
+    }
+
+    /// Whether the features can be formed; otherwise the engine's checks name the problem.
+    fn shapes_agree(&self, demo: ArrayView2<f64>, templates: &[ArrayView2<f64>]) -> bool {
+        let d = demo.ncols();
+        d > 0
+            && demo.nrows() > 0
+            && templates.iter().all(|y| y.ncols() == d && y.nrows() > 0)
+            && self.channels.iter().all(|r| r.start < r.end && r.end <= d)
+    }
+
+    fn voted_order(
+        &self,
+        x: ArrayView2<f64>,
+        ys: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Option<Vec<usize>> {
+        let s0 = auto_stride(ys);
+        let mut votes: Vec<(Vec<usize>, usize)> = Vec::new();
+        let mut finest = None;
+        for &k in VOTE_RESOLUTIONS.iter().rev() {
+            let w = Warper {
+                stride: round_half_even(s0 as f64 * k),
+                order: None,
+                runner_up: false,
+                ..self.warper.clone()
+            };
+            let Ok(segs) = w.segment(x, ys, classes) else {
+                continue; // too coarse for this demonstration: no vote
+            };
+            let key: Vec<usize> = segs.iter().map(|s| s.class).collect();
+            let count = match votes.iter_mut().find(|(o, _)| *o == key) {
+                Some((_, n)) => {
+                    *n += 1;
+                    *n
+                }
+                None => {
+                    votes.push((key.clone(), 1));
+                    1
+                }
+            };
+            if count > VOTE_RESOLUTIONS.len() / 2 {
+                return Some(key); // a majority already
+            }
+            finest = Some(key);
+        }
+        let finest = finest?;
+        let best = votes.iter().map(|(_, n)| *n).max()?;
+        votes
+            .into_iter()
+            .filter(|(_, n)| *n == best)
+            .map(|(o, _)| o)
+            .find(|o| *o == finest)
+            .or(Some(finest))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::{concatenate, Array2, Axis};
+
+    fn ramp(from: [f64; 2], to: [f64; 2], n: usize) -> Array2<f64> {
+        Array2::from_shape_fn((n, 2), |(i, c)| {
+            from[c] + (to[c] - from[c]) * i as f64 / (n - 1) as f64
+        })
+    }
+
+    #[test]
+    fn templates_recorded_elsewhere_are_found() {
+        // right then up, templates drawn 50 units away and at another speed
+        let demo = concatenate(
+            Axis(0),
+            &[
+                ramp([0.0, 0.0], [1.0, 0.0], 90).view(),
+                ramp([1.0, 0.0], [1.0, 1.0], 60).view(),
+            ],
+        )
+        .unwrap();
+        let right = ramp([50.0, 50.0], [51.0, 50.0], 60);
+        let up = ramp([50.0, 50.0], [50.0, 51.0], 80);
+        let unused = ramp([50.0, 50.0], [49.0, 49.0], 70);
+        let ts = [right.view(), up.view(), unused.view()];
+        let segs = WarpSegmenter::default()
+            .segment(demo.view(), &ts, &[0, 1, 2])
+            .unwrap();
+        let got: Vec<_> = segs.iter().map(|s| s.class).collect();
+        assert_eq!(got, vec![0, 1]); // the unused template takes no samples
+        assert!((segs[0].stop as i64 - 90).abs() <= 2, "{segs:?}");
+        let raw = WarpSegmenter {
+            features: Features::Raw,
+            ..WarpSegmenter::default()
+        };
+        let raw_segs = raw.segment(demo.view(), &ts, &[0, 1, 2]).unwrap();
+        assert_ne!(
+            raw_segs.iter().map(|s| s.stop).collect::<Vec<_>>(),
+            segs.iter().map(|s| s.stop).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn rounding_is_python_s() {
+        assert_eq!(round_half_even(22.5), 22);
+        assert_eq!(round_half_even(23.5), 24);
+        assert_eq!(round_half_even(7.5), 8);
+        assert_eq!(round_half_even(21.0), 21);
+        assert_eq!(round_half_even(0.4), 1);
+    }
+}
