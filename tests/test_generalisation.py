@@ -63,3 +63,15 @@ def test_the_order_does_not_flip_with_the_stride(shared_dir):
         assert abs(acc(pfcs.segment(demo, subs, stride=s)) - auto) < 0.03, s
     # the optimum at one stride alone still swaps them: the vote is what keeps the order
     assert acc(pfcs.segment(demo, subs, stride=4, order="exact")) < 0.6
+
+
+def test_the_default_refuses_a_huge_demonstration_at_once():
+    """2^40 rows (a broadcast view): the features and the chain would need about 100 TiB, so
+    the default fails with a MemoryError stating the size before reading any of it."""
+    import time
+
+    Y = np.cumsum(np.random.default_rng(0).standard_normal((50, 3)), axis=0)
+    t0 = time.perf_counter()
+    with pytest.raises(MemoryError, match="warping needs .* bytes"):
+        pfcs.segment(np.broadcast_to(np.float64(0.5), (1 << 40, 3)), [Y])
+    assert time.perf_counter() - t0 < 1.0

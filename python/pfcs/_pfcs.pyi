@@ -54,4 +54,5 @@ def warp(
     features: str = "raw",
     channels: Optional[list[tuple[int, int]]] = None,
     vote: bool = False,
+    memory_limit: Optional[int] = None,
 ) -> list[tuple[int, int, int, int, float, float]]: ...

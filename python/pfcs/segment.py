@@ -297,10 +297,9 @@ def segment(
         the order they are performed, if known (each at most once; with ``"once"`` every
         sub-task); the chain then follows it (``"subset"`` may leave any out), which is
         exact and fast for any number of sub-tasks. By default (None) the order is found:
-        for up to 12 sub-tasks it is the majority of the exact chains at the automatic
-        stride, twice and three times as coarse (near ties between chains otherwise flip
-        with the resolution), and ``stride`` only sets how finely the boundaries are
-        placed; above 12 by a relaxation that is not guaranteed optimal. ``"exact"``: the
+        for up to 12 sub-tasks it is the majority of the exact chains at 1.5, 2 and 2.5
+        times the automatic stride (near ties between chains otherwise flip with the
+        resolution), and ``stride`` only sets how finely the boundaries are placed; above 12 by a relaxation that is not guaranteed optimal. ``"exact"``: the
         optimal chain at ``stride`` alone.
 
     Returns
@@ -427,7 +426,7 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, featu
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
     classes = None if order in (None, "exact") else _order_indices(order, names, mode)
     rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes,
-                      features=features, channels=channels, vote=order is None)
+                      features=features, channels=channels, vote=order is None, memory_limit=_physical_memory())
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
     for cls, _tpl, start, stop, cost, conf in rows:

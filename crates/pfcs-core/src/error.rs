@@ -83,6 +83,14 @@ pub enum Error {
         /// The limit: [`crate::Segmenter::memory_limit`], or the address space.
         limit: u128,
     },
+    /// The warp's working arrays (block means, chain costs and their rows, the features)
+    /// would exceed the memory limit.
+    WarpTooLarge {
+        /// The bytes they would need.
+        bytes: u128,
+        /// The limit: [`crate::Warper::memory_limit`], or the address space.
+        limit: u128,
+    },
     /// Arrays handed to a lower-level function (score matrix, assignment) disagree in size.
     ShapeMismatch(String),
 }
@@ -140,6 +148,14 @@ impl Error {
                 "the result needs {bytes} bytes ({:.1} GiB: scores T x M plus the curves, float64), \
                  more than the limit of {limit} bytes ({:.1} GiB); split the demonstration into \
                  pieces or segment fewer sub-tasks at once",
+                *bytes as f64 / 2f64.powi(30),
+                *limit as f64 / 2f64.powi(30)
+            ),
+            Error::WarpTooLarge { bytes, limit } => format!(
+                "warping needs {bytes} bytes ({:.1} GiB: block means, chain costs and features, \
+                 float64), more than the limit of {limit} bytes ({:.1} GiB); pass a larger stride, \
+                 fewer sub-tasks (with 'once' or 'subset' and no order the chain has 2^C states) \
+                 or split the demonstration into pieces",
                 *bytes as f64 / 2f64.powi(30),
                 *limit as f64 / 2f64.powi(30)
             ),

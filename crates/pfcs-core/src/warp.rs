@@ -137,6 +137,9 @@ pub struct Warper {
     /// as much work again as a repeat chain. Off (`runner_up` is NaN) where only the chain
     /// is wanted, as when several resolutions vote on its order.
     pub runner_up: bool,
+    /// Refuse ([`Error::WarpTooLarge`]) when the working arrays would need more bytes than
+    /// this; `None`: only what cannot be addressed. Checked before the data is read.
+    pub memory_limit: Option<u128>,
 }
 
 impl Default for Warper {
@@ -147,6 +150,7 @@ impl Default for Warper {
             order: None,
             exact_classes: MAX_ONCE_CLASSES,
             runner_up: true,
+            memory_limit: None,
         }
     }
 }
@@ -177,6 +181,60 @@ pub fn block_mean(x: ArrayView2<f64>, s: usize) -> Array2<f64> {
 }
 
 impl Warper {
+    /// The bytes of the main working arrays for a demonstration of `dims` (`T x d`): block
+    /// means, per sample and chain state the best cost, its row and the floor, and the rows'
+    /// cost columns. A lower bound of the peak, from the shapes alone.
+    pub fn working_bytes(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> u128 {
+        let (t, d) = (dims.0 as u128, dims.1 as u128);
+        let s = if self.stride == 0 {
+            auto_stride(templates)
+        } else {
+            self.stride
+        }
+        .max(1) as u128;
+        let frames: u128 = templates
+            .iter()
+            .map(|y| (y.nrows() as u128).div_ceil(s))
+            .sum();
+        let n_classes = classes.iter().max().map_or(0, |c| c + 1);
+        let states: u128 = match (&self.order, self.occurrence) {
+            (_, Occurrence::Repeat) => 1,
+            (Some(o), _) => o.len() as u128 + 1,
+            (None, _) if n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES) => {
+                1u128 << n_classes
+            }
+            (None, _) => n_classes as u128 + 1,
+        };
+        let samples = t.div_ceil(s);
+        8 * ((samples + frames) * d + 3 * samples * states + 2 * frames * states.div_ceil(2).max(1))
+    }
+
+    /// [`Error::WarpTooLarge`] if [`Warper::working_bytes`] plus `extra` exceed the limit.
+    pub(crate) fn check_memory(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+        extra: u128,
+    ) -> Result<()> {
+        let bytes = self
+            .working_bytes(dims, templates, classes)
+            .saturating_add(extra);
+        let limit = self
+            .memory_limit
+            .unwrap_or(isize::MAX as u128)
+            .min(isize::MAX as u128);
+        if bytes > limit {
+            return Err(Error::WarpTooLarge { bytes, limit });
+        }
+        Ok(())
+    }
+
     /// Explains `demo` (`T x d`) as a chain of `templates` (each `t_i x d`, class
     /// `classes[i]`; classes are numbered `0..C` and each has at least one template).
     /// Returns the chain's segments in order, covering `0..T`.
@@ -186,6 +244,7 @@ impl Warper {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
+        self.check_memory(demo.dim(), templates, classes, 0)?;
         let n_classes = check(demo, templates, classes)?;
         check_order(self.occurrence, self.order.as_deref(), n_classes)?;
         let s = if self.stride == 0 {
@@ -395,9 +454,21 @@ impl Frames {
 
     #[inline(always)]
     fn distances_of_portable(&self, j: usize, xk: &[f64], out: &mut [f64]) {
-        let (o, len) = (self.offset[j], self.lens[j]);
+        let o = self.offset[j];
+        self.distances_in(o..o + self.lens[j], xk, out);
+    }
+
+    /// Squared distances of sample `xk` to every frame.
+    #[inline(always)]
+    fn distances(&self, xk: &[f64], out: &mut [f64]) {
+        self.distances_in(0..self.columns[0].len(), xk, out);
+    }
+
+    /// Squared distances of sample `xk` to the frames `frames` (concatenated numbering).
+    #[inline(always)]
+    fn distances_in(&self, frames: std::ops::Range<usize>, xk: &[f64], out: &mut [f64]) {
         for (c, (&xc, col)) in xk.iter().zip(&self.columns).enumerate() {
-            let col = &col[o..o + len];
+            let col = &col[frames.clone()];
             if c == 0 {
                 for (v, &y) in out.iter_mut().zip(col) {
                     *v = (xc - y) * (xc - y);
@@ -405,22 +476,6 @@ impl Frames {
             } else {
                 for (v, &y) in out.iter_mut().zip(col) {
                     *v += (xc - y) * (xc - y);
-                }
-            }
-        }
-    }
-
-    /// Squared distances of sample `xk` to every frame.
-    #[inline(always)]
-    fn distances(&self, xk: &[f64], out: &mut [f64]) {
-        for (c, (&xc, col)) in xk.iter().zip(&self.columns).enumerate() {
-            if c == 0 {
-                for (o, &y) in out.iter_mut().zip(col) {
-                    *o = (xc - y) * (xc - y);
-                }
-            } else {
-                for (o, &y) in out.iter_mut().zip(col) {
-                    *o += (xc - y) * (xc - y);
                 }
             }
         }

@@ -71,6 +71,18 @@ impl WarpSegmenter {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
+        // before anything is read: the features are a float64 copy of every input
+        let copies: u128 = (demo.nrows() + templates.iter().map(|y| y.nrows()).sum::<usize>())
+            as u128
+            * demo.ncols() as u128
+            * 8;
+        let extra = if self.features == Features::Auto {
+            copies
+        } else {
+            0
+        };
+        self.warper
+            .check_memory(demo.dim(), templates, classes, extra)?;
         let transformed = (self.features == Features::Auto && self.shapes_agree(demo, templates))
             .then(|| invariant(demo, templates, &self.channels));
         let (x, ys): (ArrayView2<f64>, Vec<ArrayView2<f64>>) = match &transformed {

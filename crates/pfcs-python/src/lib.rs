@@ -98,7 +98,9 @@ fn is_small(segmenter: &Segmenter, demo: ArrayView2<f64>, subtasks: &[ArrayView2
 fn py_error(e: pfcs_core::Error, name: &dyn Fn(usize) -> String) -> PyErr {
     let msg = e.render(name);
     match e {
-        pfcs_core::Error::TooLarge { .. } => PyMemoryError::new_err(msg),
+        pfcs_core::Error::TooLarge { .. } | pfcs_core::Error::WarpTooLarge { .. } => {
+            PyMemoryError::new_err(msg)
+        }
         _ => PyValueError::new_err(msg),
     }
 }
@@ -242,7 +244,7 @@ type WarpRow = (usize, usize, usize, usize, f64, f64);
 /// `features` ("raw" or "auto"), `channels` (column ranges) and `vote` (the order by the
 /// majority of three resolutions) make it pfcs's default method (`WarpSegmenter`).
 #[pyfunction]
-#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false))]
+#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false, memory_limit=None))]
 #[allow(clippy::too_many_arguments)]
 fn warp<'py>(
     py: Python<'py>,
@@ -258,6 +260,7 @@ fn warp<'py>(
     features: &str,
     channels: Option<Vec<(usize, usize)>>,
     vote: bool,
+    memory_limit: Option<u128>,
 ) -> PyResult<Vec<WarpRow>> {
     let warper = Warper {
         occurrence: parse::<Occurrence>(occurrence)?,
@@ -265,6 +268,7 @@ fn warp<'py>(
         order,
         exact_classes: exact_classes.unwrap_or(pfcs_core::MAX_ONCE_CLASSES),
         runner_up,
+        memory_limit,
     };
     let segmenter = WarpSegmenter {
         warper,
