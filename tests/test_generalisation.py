@@ -65,6 +65,39 @@ def test_the_order_does_not_flip_with_the_stride(shared_dir):
     assert acc(pfcs.segment(demo, subs, stride=4, order="exact")) < 0.6
 
 
+@pytest.mark.requires_shared
+def test_the_answer_does_not_move_with_the_stride(shared_dir):
+    """Every stride 2..40 on a recording not chosen on (labels from the gripper): the same
+    chain and boundaries within one automatic block, so within 2 points. A single warp in
+    the same order at stride 28 moved the napkin's start by ~450 samples (93.6% vs 98.5%):
+    the default keeps the automatic resolution's chain and only refines below it."""
+    from pfcs import evaluate, io
+    from pfcs.experiments import gripper_labels
+
+    data = io.load_table_setting(shared_dir / "data" / "table-setting")
+    task = "fetch_recorded_demo_1730997735"
+    chans = ("position", "gripper_log")
+    demo = data.channels(task, chans)
+    subs = {c: [data.channels(s, chans) for s in sorted(data.subtasks_of(c))] for c in data.classes}
+    truth = gripper_labels.all_truth(data)[task].labels(data.classes)
+    acc = lambda seg: evaluate.accuracy(seg.labels, truth, data.classes).overall  # noqa: E731
+    base = pfcs.segment(demo, subs)
+    auto, order = acc(base), [g.name for g in base.segments]
+    s0 = min(y.n_samples for ys in subs.values() for y in ys) // 64  # the automatic stride
+    assert auto > 0.97
+    assert acc(pfcs.segment(demo, subs, stride=28, order=order)) < auto - 0.03
+    for s in range(2, 41):
+        seg = pfcs.segment(demo, subs, stride=s)
+        assert [g.name for g in seg.segments] == order, s
+        assert abs(acc(seg) - auto) <= 0.02, s
+        for g, b in zip(seg.segments, base.segments):
+            assert abs(g.start - b.start) <= s0, (s, g, b)
+        if s >= s0:  # a coarser stride changes nothing
+            assert np.array_equal(seg.labels, base.labels), s
+        else:  # a finer one places the boundaries on its own grid
+            assert all((g.start - seg.segments[i - 1].start) % s == 0 for i, g in enumerate(seg.segments) if i), s
+
+
 def test_the_default_refuses_a_huge_demonstration_at_once():
     """2^40 rows (a broadcast view): the features and the chain would need about 100 TiB, so
     the default fails with a MemoryError stating the size before reading any of it."""

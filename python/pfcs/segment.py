@@ -289,9 +289,13 @@ def segment(
         sample to sample, so where a sub-task was performed does not matter. ``"raw"`` compares the values
         as given.
     stride : int, optional
-        ``"warp"`` only: samples averaged into one before warping. The default leaves the
-        shortest template 64 frames (boundaries are then found to within 1/64 of the
-        shortest sub-task); 1 warps every sample.
+        ``"warp"`` only: samples averaged into one before warping. The automatic stride
+        leaves the shortest template 64 frames (boundaries are then found to within 1/64 of
+        the shortest sub-task). With the order found (``order=None``) the chain is always
+        the one of the automatic stride, so the answer does not depend on ``stride``: a
+        finer one (1 is every sample) moves each boundary to its best place within one
+        automatic block, a coarser one changes nothing. With a given order or ``"exact"``
+        the chain is warped at ``stride`` itself.
     order : sequence of str or "exact", optional
         ``"warp"`` with ``"once"`` or ``"subset"`` only. A sequence: the sub-tasks' names in
         the order they are performed, if known (each at most once; with ``"once"`` every
@@ -299,8 +303,8 @@ def segment(
         exact and fast for any number of sub-tasks. By default (None) the order is found:
         for up to 12 sub-tasks it is the majority of the exact chains at 1.5, 2 and 2.5
         times the automatic stride (near ties between chains otherwise flip with the
-        resolution), and ``stride`` only sets how finely the boundaries are placed; above 12 by a relaxation that is not guaranteed optimal. ``"exact"``: the
-        optimal chain at ``stride`` alone.
+        resolution); above 12 by a relaxation that is not guaranteed optimal. ``"exact"``:
+        the optimal chain at ``stride`` alone.
 
     Returns
     -------

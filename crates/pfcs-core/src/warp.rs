@@ -901,8 +901,20 @@ impl Chain {
     }
 }
 
+/// Per frame `i` of `x`, the least cost of warping one of `ys` onto all of `x[..=i]`
+/// (`inf` where none fits): every prefix's [`best_single`] in one pass.
+pub(crate) fn prefix_costs(x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec<f64> {
+    if ys.is_empty() || x.nrows() == 0 {
+        return vec![f64::INFINITY; x.nrows()];
+    }
+    let chain = Chain::single(ys);
+    let x = x.as_standard_layout();
+    let (end_cost, _) = chain.forward(x.as_slice().expect("standard layout"), x.ncols());
+    end_cost.chunks(chain.states).map(|c| c[1]).collect()
+}
+
 /// The least cost of warping one of `ys` onto all of `x`; `inf` if none fits.
-fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> f64 {
+pub(crate) fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> f64 {
     if ys.is_empty() || x.nrows() == 0 {
         return f64::INFINITY;
     }

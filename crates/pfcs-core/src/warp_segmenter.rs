@@ -9,14 +9,24 @@
 //! order at the stride asked for, which only sets how finely the boundaries are placed.
 //! The resolutions run coarsest first, and once two agree the third cannot change the
 //! majority, so it is skipped; a tie goes to the finest.
+//!
+//! Why the chain is then warped at the automatic stride whatever stride is asked for:
+//! boundaries inside a continuous motion (a release, then the approach to the next object)
+//! are near ties too, and a single warp at another resolution moved them by up to 450
+//! samples (1730997735 at strides 5 and 28: 96.1 and 93.6% against 98.5%). So the chain,
+//! order and boundaries, is the one of the automatic resolution, and a finer stride only
+//! refines each boundary within one automatic block (see [`WarpSegmenter::segment`]).
 
 use std::ops::Range;
 
-use ndarray::ArrayView2;
+use ndarray::{s, Array2, ArrayView2};
 
 use crate::error::Result;
 use crate::features::{invariant, Features};
-use crate::warp::{auto_stride, Occurrence, WarpSegment, Warper, MAX_ONCE_CLASSES};
+use crate::warp::{
+    auto_stride, best_single, block_mean, prefix_costs, Occurrence, WarpSegment, Warper,
+    MAX_ONCE_CLASSES,
+};
 
 /// Multiples of the automatic stride whose majority decides the order (chosen on the
 /// table-setting task with a published ground truth; (1, 2, 3) gives the same there).
@@ -28,8 +38,10 @@ pub struct WarpSegmenter {
     /// The engine: occurrence, stride, a known order.
     pub warper: Warper,
     /// With the order not given (and at most [`MAX_ONCE_CLASSES`] classes, not
-    /// [`Occurrence::Repeat`]): the order by the majority of [`VOTE_RESOLUTIONS`]; `false`
-    /// takes the optimal chain at the one stride.
+    /// [`Occurrence::Repeat`]): the order by the majority of [`VOTE_RESOLUTIONS`], the chain
+    /// at the automatic stride, and a finer [`Warper::stride`] refining its boundaries within
+    /// one automatic block (a coarser one changes nothing); `false` takes the optimal chain
+    /// at the one stride asked for.
     pub vote: bool,
     /// What is compared.
     pub features: Features,
@@ -48,6 +60,92 @@ impl Default for WarpSegmenter {
             features: Features::Auto,
             channels: Vec::new(),
         }
+    }
+}
+
+/// Moves each boundary of `segs` (a chain at stride `s0`) to where the two segments beside
+/// it are explained best at the finer stride `s`, within `s0` samples either way, left to
+/// right; the templates are those of the segments' classes, the costs (and, with
+/// `runner_up`, the other classes' best) are recomputed at `s`.
+///
+/// Why a window of one automatic block: beyond it the chain at the finer resolution is the
+/// near tie that moved whole boundaries (module docs); within it the finer stride is what
+/// it was asked for, the boundary's place to a few samples.
+fn refine(
+    segs: &mut [WarpSegment],
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    classes: &[usize],
+    s: usize,
+    s0: usize,
+    runner_up: bool,
+) {
+    let fine: Vec<Array2<f64>> = ys.iter().map(|y| block_mean(*y, s)).collect();
+    let of_class = |class: usize, reversed: bool| -> Vec<ArrayView2<f64>> {
+        (0..fine.len())
+            .filter(|&j| classes[j] == class)
+            .map(|j| match reversed {
+                false => fine[j].view(),
+                true => fine[j].slice(s![..;-1, ..]),
+            })
+            .collect()
+    };
+    for k in 1..segs.len() {
+        let (a, b, z) = (segs[k - 1].start, segs[k].start, segs[k].stop);
+        // frames of x[a..z] at stride s; the boundary after frame i - 1 is sample a + i s,
+        // and the steps run the same backwards, so one pass each way prices every i
+        let frames = block_mean(x.slice(s![a..z, ..]), s);
+        let n = frames.nrows();
+        let first = (b.saturating_sub(s0).max(a) - a).div_ceil(s).max(1);
+        let last = (((b + s0).min(z) - a) / s).min(n - 1);
+        if first > last {
+            continue;
+        }
+        let left = prefix_costs(
+            frames.slice(s![..last, ..]),
+            &of_class(segs[k - 1].class, false),
+        );
+        let right = prefix_costs(
+            frames.slice(s![first..;-1, ..]),
+            &of_class(segs[k].class, true),
+        );
+        // of equal costs the boundary nearest the automatic one
+        let best = (first..=last)
+            .map(|i| {
+                (
+                    left[i - 1] + right[n - 1 - i],
+                    (a + i * s).abs_diff(b),
+                    a + i * s,
+                )
+            })
+            .filter(|c| c.0.is_finite())
+            .min_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+        if let Some((_, _, cand)) = best {
+            segs[k - 1].stop = cand;
+            segs[k].start = cand;
+        }
+    }
+    for seg in segs.iter_mut() {
+        let xb = block_mean(x.slice(s![seg.start..seg.stop, ..]), s);
+        let (template, cost) = (0..fine.len())
+            .filter(|&j| classes[j] == seg.class)
+            .map(|j| (j, best_single(xb.view(), &[fine[j].view()])))
+            .fold(
+                (seg.template, f64::INFINITY),
+                |m, c| if c.1 < m.1 { c } else { m },
+            );
+        if cost.is_finite() {
+            (seg.template, seg.cost) = (template, cost);
+        }
+        seg.runner_up = if !runner_up {
+            f64::NAN
+        } else {
+            let others: Vec<_> = (0..fine.len())
+                .filter(|&j| classes[j] != seg.class)
+                .map(|j| fine[j].view())
+                .collect();
+            best_single(xb.view(), &others)
+        };
     }
 }
 
@@ -91,15 +189,27 @@ impl WarpSegmenter {
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let mut warper = self.warper.clone();
-        if warper.order.is_none()
+        let voted = warper.order.is_none()
             && self.vote
             && warper.occurrence != Occurrence::Repeat
             && n_classes <= MAX_ONCE_CLASSES
-            && !ys.is_empty()
-        {
-            warper.order = self.voted_order(x, &ys, classes);
+            && !ys.is_empty();
+        if !voted {
+            return warper.segment(x, &ys, classes);
         }
-        warper.segment(x, &ys, classes)
+        warper.order = self.voted_order(x, &ys, classes);
+        let s0 = auto_stride(&ys);
+        let asked = if warper.stride == 0 {
+            s0
+        } else {
+            warper.stride
+        };
+        warper.stride = s0;
+        let mut segs = warper.segment(x, &ys, classes)?;
+        if asked < s0 {
+            refine(&mut segs, x, &ys, classes, asked, s0, warper.runner_up);
+        }
+        Ok(segs)
     }
 
     /// Whether the features can be formed; otherwise the engine's checks name the problem.
@@ -198,6 +308,79 @@ mod tests {
             raw_segs.iter().map(|s| s.stop).collect::<Vec<_>>(),
             segs.iter().map(|s| s.stop).collect::<Vec<_>>()
         );
+    }
+
+    #[test]
+    fn a_finer_stride_refines_each_boundary_within_one_automatic_block() {
+        let wiggle = |mut a: Array2<f64>, k: f64| {
+            for (i, mut r) in a.outer_iter_mut().enumerate() {
+                r[0] += 0.01 * (i as f64 * k).sin();
+            }
+            a
+        };
+        let parts = [
+            wiggle(ramp([0.0, 0.0], [1.0, 0.0], 300), 0.31),
+            wiggle(ramp([1.0, 0.0], [1.0, 1.0], 250), 0.17),
+            wiggle(ramp([1.0, 1.0], [0.0, 1.0], 280), 0.23),
+        ];
+        let views: Vec<_> = parts.iter().map(|p| p.view()).collect();
+        let demo = concatenate(Axis(0), &views).unwrap();
+        let ts = [
+            ramp([0.0, 0.0], [1.0, 0.0], 256),
+            ramp([1.0, 0.0], [1.0, 1.0], 270),
+            ramp([1.0, 1.0], [0.0, 1.0], 260),
+        ];
+        let tv: Vec<_> = ts.iter().map(|t| t.view()).collect();
+        let classes = [0, 1, 2];
+        let at = |stride: usize| {
+            let w = WarpSegmenter {
+                warper: Warper {
+                    stride,
+                    occurrence: Occurrence::Subset,
+                    ..Warper::default()
+                },
+                features: Features::Raw,
+                ..WarpSegmenter::default()
+            };
+            w.segment(demo.view(), &tv, &classes).unwrap()
+        };
+        let s0 = auto_stride(&tv);
+        assert_eq!(s0, 4);
+        let auto = at(0);
+        assert_eq!(
+            auto.iter().map(|g| g.class).collect::<Vec<_>>(),
+            vec![0, 1, 2]
+        );
+        for s in [s0, 5, 9, 30] {
+            assert_eq!(at(s), auto, "stride {s}: a coarser stride changes nothing");
+        }
+        let cost = |class: usize, a: usize, b: usize, s: usize| {
+            let y = block_mean(tv[class], s);
+            best_single(block_mean(demo.slice(s![a..b, ..]), s).view(), &[y.view()])
+        };
+        for s in [1, 2, 3] {
+            let fine = at(s);
+            for k in 1..fine.len() {
+                let (a, b, z) = (fine[k - 1].start, fine[k].start, auto[k].stop);
+                assert!(b.abs_diff(auto[k].start) <= s0, "stride {s}: {fine:?}");
+                assert_eq!((b - a) % s, 0);
+                let here = cost(k - 1, a, b, s) + cost(k, b, z, s);
+                let mut c = a + s;
+                while c < z {
+                    if c.abs_diff(auto[k].start) <= s0 {
+                        let there = cost(k - 1, a, c, s) + cost(k, c, z, s);
+                        assert!(
+                            here <= there * (1.0 + 1e-12),
+                            "stride {s}, boundary {k}: {c}"
+                        );
+                    }
+                    c += s;
+                }
+            }
+            let total: f64 = fine.iter().map(|g| g.cost).sum();
+            let parts: f64 = fine.iter().map(|g| cost(g.class, g.start, g.stop, s)).sum();
+            assert!((total - parts).abs() <= 1e-9 * parts.max(1.0));
+        }
     }
 
     #[test]
