@@ -8,8 +8,8 @@ use std::str::FromStr;
 use ndarray::{Array1, ArrayView2, Axis};
 use rayon::prelude::*;
 
-use crate::correlate::in_pool;
 use crate::error::{Error, Result};
+use crate::pool::in_pool;
 use crate::score::{check_curves, chunk_len, CoveringMax};
 
 /// The label of a sample no sub-task was assigned to.

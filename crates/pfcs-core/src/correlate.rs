@@ -14,8 +14,10 @@ use ndarray::{ArrayView2, CowArray, Ix2};
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;
 
+use crate::check::check_lengths;
 use crate::error::{Error, Result};
 use crate::metric::{unit_tangents, Correlated, Metric, Scan, Shift};
+use crate::pool::in_pool;
 use crate::rfft::RealFft;
 
 /// How similarity curves are computed. Both methods give the same numbers to rounding.
@@ -94,16 +96,6 @@ pub(crate) fn curves(
         let c = Correlator::new(metric, x, ys, method, scan);
         c.compute(0..c.longest())
     })
-}
-
-/// Runs `f` on a rayon worker thread (directly if this is one).
-///
-/// A parallel loop started from outside the pool hands its work to a worker and sleeps
-/// until it is done: a wake-up and a sleep, tens of microseconds on a busy machine, paid
-/// once per loop. Inside `f` the loops start on a worker and pay nothing, so a small input
-/// with a dozen loops costs one hand-off instead of a dozen.
-pub(crate) fn in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
-    rayon::scope(|_| f())
 }
 
 /// One call's correlation set-up, so that curves can be computed piece by piece (the
@@ -238,7 +230,7 @@ pub fn plan(
     d: usize,
     method: Method,
 ) -> Result<Plan> {
-    crate::segment::check_lengths(metric, demo_len, d, subtask_lens)?;
+    check_lengths(metric, demo_len, d, subtask_lens)?;
     let v_len = metric.transformed_len(demo_len);
     let u_lens: Vec<usize> = subtask_lens
         .iter()

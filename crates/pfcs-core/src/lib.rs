@@ -56,10 +56,12 @@
 #![warn(missing_docs)]
 
 mod assign;
+mod check;
 mod correlate;
 mod error;
 mod features;
 mod metric;
+mod pool;
 mod rfft;
 mod score;
 mod segment;

@@ -4,6 +4,7 @@ use ndarray::{Array2, Axis};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::pool::in_pool;
 
 /// Outputs per parallel chunk of one column; each chunk restarts its own window.
 const CHUNK: usize = 1 << 16;
@@ -36,7 +37,7 @@ pub fn score_rows(
         )));
     }
     let mut q = zeros(rows.len(), curves.len())?;
-    crate::correlate::in_pool(|| {
+    in_pool(|| {
         q.axis_iter_mut(Axis(1))
             .into_par_iter()
             .zip(curves.par_iter())

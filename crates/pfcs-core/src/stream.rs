@@ -95,10 +95,10 @@ use std::collections::VecDeque;
 
 use ndarray::Array2;
 
+use crate::check::{check_subtask_values, check_subtasks};
 use crate::correlate::window_sum;
 use crate::error::{Error, Input, Result};
 use crate::metric::{unit_tangent, unit_tangents, Metric};
-use crate::segment::{check_subtask_values, check_subtasks};
 
 /// A sub-task found in the stream: samples `start .. stop` (exclusive, counted from the
 /// first sample pushed since creation or the last [`StreamSegmenter::finish`]).

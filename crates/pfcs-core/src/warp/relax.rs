@@ -32,7 +32,7 @@
 
 use ndarray::ArrayView2;
 
-use super::{Chain, Occurrence, Segments};
+use super::chain::{Chain, Occurrence, Segments};
 
 /// Most rounds of pricing and repair.
 pub(super) const ROUNDS: usize = 40;

@@ -1,0 +1,547 @@
+//! The chain the warp searches: every template's frames, which template may follow which
+//! (the chain states of an [`Occurrence`]), and the one-pass dynamic programme over them
+//! with its back-tracking. The `Warper` sets it up; `relax` prices it.
+
+use ndarray::ArrayView2;
+
+use crate::error::{Error, Result};
+
+/// How often each class may occur in the chain.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Occurrence {
+    /// Any class any number of times (tasks that repeat motions).
+    Repeat,
+    /// Every class exactly once, in any order.
+    #[default]
+    Once,
+    /// Every class at most once, in any order; classes not used take no samples (a library
+    /// of sub-tasks, some of which the task does not contain).
+    Subset,
+}
+
+impl Occurrence {
+    /// The names [`Occurrence::from_name`] accepts.
+    pub const NAMES: &'static [&'static str] = &["once", "repeat", "subset"];
+
+    /// Parses "once", "repeat" or "subset" (any case).
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "once" => Ok(Occurrence::Once),
+            "repeat" => Ok(Occurrence::Repeat),
+            "subset" => Ok(Occurrence::Subset),
+            _ => Err(Error::UnknownName {
+                kind: "occurrence",
+                given: name.to_string(),
+                valid: Self::NAMES,
+            }),
+        }
+    }
+}
+
+impl std::str::FromStr for Occurrence {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Occurrence::from_name(s)
+    }
+}
+
+/// The frames of several templates, stored per dimension (column-major) so the distances
+/// of one demonstration sample to every frame are computed in vector lanes.
+struct Frames {
+    columns: Vec<Vec<f64>>,
+    /// Each template's first frame in `columns`.
+    offset: Vec<usize>,
+    lens: Vec<usize>,
+}
+
+impl Frames {
+    fn new(ys: &[ArrayView2<f64>]) -> Self {
+        let lens: Vec<usize> = ys.iter().map(|y| y.nrows()).collect();
+        let mut offset = Vec::with_capacity(ys.len());
+        let mut columns = vec![Vec::with_capacity(lens.iter().sum()); ys[0].ncols()];
+        for y in ys {
+            offset.push(columns[0].len());
+            for (col, yc) in columns.iter_mut().zip(y.columns()) {
+                col.extend(yc.iter().copied());
+            }
+        }
+        Frames {
+            columns,
+            offset,
+            lens,
+        }
+    }
+
+    /// Squared distances of sample `xk` to the frames of template `j` (the same operations
+    /// in the same order as [`Frames::distances`]).
+    fn distances_of(&self, j: usize, xk: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.distances_of_avx2(j, xk, out) };
+        }
+        self.distances_of_portable(j, xk, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn distances_of_avx2(&self, j: usize, xk: &[f64], out: &mut [f64]) {
+        self.distances_of_portable(j, xk, out)
+    }
+
+    #[inline(always)]
+    fn distances_of_portable(&self, j: usize, xk: &[f64], out: &mut [f64]) {
+        let o = self.offset[j];
+        self.distances_in(o..o + self.lens[j], xk, out);
+    }
+
+    /// Squared distances of sample `xk` to every frame.
+    #[inline(always)]
+    fn distances(&self, xk: &[f64], out: &mut [f64]) {
+        self.distances_in(0..self.columns[0].len(), xk, out);
+    }
+
+    /// Squared distances of sample `xk` to the frames `frames` (concatenated numbering).
+    #[inline(always)]
+    fn distances_in(&self, frames: std::ops::Range<usize>, xk: &[f64], out: &mut [f64]) {
+        for (c, (&xc, col)) in xk.iter().zip(&self.columns).enumerate() {
+            let col = &col[frames.clone()];
+            if c == 0 {
+                for (v, &y) in out.iter_mut().zip(col) {
+                    *v = (xc - y) * (xc - y);
+                }
+            } else {
+                for (v, &y) in out.iter_mut().zip(col) {
+                    *v += (xc - y) * (xc - y);
+                }
+            }
+        }
+    }
+}
+
+/// One time step of one template's column: `b[m] = dist[m] + min(a[m], a[m-1], a[m-2])`,
+/// frame 0 also from `entry` (the best chain ending at the previous sample). Costs only:
+/// where a segment started is recovered afterwards by [`Chain::start_of`], so this loop
+/// moves half the data it would with start samples carried along.
+#[inline(always)]
+fn relax(a: &[f64], b: &mut [f64], dist: &[f64], entry: f64) {
+    let min = |p: f64, q: f64| if p < q { p } else { q };
+    let len = a.len();
+    b[0] = min(entry, a[0]) + dist[0];
+    if len > 1 {
+        b[1] = min(a[0], a[1]) + dist[1];
+    }
+    if len < 3 {
+        return;
+    }
+    let n = len - 2;
+    let (skip, step, stay) = (&a[..n], &a[1..n + 1], &a[2..]);
+    for ((bb, dd), ((&k, &p), &s)) in b[2..]
+        .iter_mut()
+        .zip(&dist[2..])
+        .zip(skip.iter().zip(step).zip(stay))
+    {
+        *bb = min(k, min(p, s)) + dd;
+    }
+}
+
+/// One step of the step pattern run backwards (for [`Chain::start_of`]):
+/// `out[m] = dist[m] + min(rev[m], rev[m+1], rev[m+2])` (`rev` has two trailing infinities).
+fn back_step(rev: &[f64], out: &mut [f64], dist: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { back_step_avx2(rev, out, dist) };
+    }
+    back_step_portable(rev, out, dist)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn back_step_avx2(rev: &[f64], out: &mut [f64], dist: &[f64]) {
+    back_step_portable(rev, out, dist)
+}
+
+#[inline(always)]
+fn back_step_portable(rev: &[f64], out: &mut [f64], dist: &[f64]) {
+    let len = out.len();
+    let (stay, step, skip) = (&rev[..len], &rev[1..len + 1], &rev[2..len + 2]);
+    for ((o, &dd), ((&s, &p), &k)) in out
+        .iter_mut()
+        .zip(dist)
+        .zip(stay.iter().zip(step).zip(skip))
+    {
+        *o = s.min(p).min(k) + dd;
+    }
+}
+
+/// A chain's segments: (template, start, stop, cost).
+pub(super) type Segments = Vec<(usize, usize, usize, f64)>;
+
+/// One template's dynamic-programming column in one chain state.
+struct Row {
+    /// Chain state it enters from (classes used before it, as a bit set; 0 for `Repeat`).
+    from: usize,
+    /// Chain state it leaves to.
+    to: usize,
+    template: usize,
+    /// Offset of its frames in the concatenated state vectors.
+    offset: usize,
+    /// Added to the cost of entering it (the relaxation's price of its class; else 0).
+    penalty: f64,
+}
+
+/// A chain of templates: which template may follow which (through chain states), the
+/// states a chain may start in (0) and may end in (`accept`, the best of them is taken).
+pub(super) struct Chain {
+    frames: Frames,
+    rows: Vec<Row>,
+    states: usize,
+    accept: Vec<usize>,
+    /// A row leaving state `from` is entered from the best chain ending in any state
+    /// `<= from` (a running minimum over the states: a known order with skips).
+    prefix: bool,
+}
+
+impl Chain {
+    /// Rows from `(from, to, template)` transitions.
+    fn new(
+        ys: &[ArrayView2<f64>],
+        moves: &[(usize, usize, usize)],
+        states: usize,
+        accept: Vec<usize>,
+    ) -> Self {
+        let frames = Frames::new(ys);
+        let mut offset = 0;
+        let rows = moves
+            .iter()
+            .map(|&(from, to, template)| {
+                let row = Row {
+                    from,
+                    to,
+                    template,
+                    offset,
+                    penalty: 0.0,
+                };
+                offset += frames.lens[template];
+                row
+            })
+            .collect();
+        Chain {
+            frames,
+            rows,
+            states,
+            accept,
+            prefix: false,
+        }
+    }
+
+    /// Any sequence of the templates allowed by `occurrence`.
+    pub(super) fn of(
+        occurrence: Occurrence,
+        ys: &[ArrayView2<f64>],
+        classes: &[usize],
+        n_classes: usize,
+    ) -> Self {
+        let mut moves = Vec::new();
+        match occurrence {
+            Occurrence::Repeat => moves.extend((0..ys.len()).map(|j| (0, 0, j))),
+            Occurrence::Once | Occurrence::Subset => {
+                for from in 0..1usize << n_classes {
+                    for (j, &c) in classes.iter().enumerate() {
+                        if from & (1 << c) == 0 {
+                            moves.push((from, from | (1 << c), j));
+                        }
+                    }
+                }
+            }
+        }
+        let (states, accept) = match occurrence {
+            Occurrence::Repeat => (1, vec![0]),
+            Occurrence::Once => (1 << n_classes, vec![(1 << n_classes) - 1]),
+            Occurrence::Subset => (1 << n_classes, (1..1 << n_classes).collect()),
+        };
+        Chain::new(ys, &moves, states, accept)
+    }
+
+    /// The classes in `order` (each at most once; checked by `check_order`): state `p` is
+    /// "positions `< p` done". `Once` takes every position in turn; `Subset` may skip any,
+    /// a row of position `p` being entered from the best chain in any state `<= p`.
+    pub(super) fn ordered(
+        occurrence: Occurrence,
+        ys: &[ArrayView2<f64>],
+        classes: &[usize],
+        order: &[usize],
+    ) -> Self {
+        let mut moves = Vec::new();
+        for (p, &c) in order.iter().enumerate() {
+            moves.extend(
+                (0..ys.len())
+                    .filter(|&j| classes[j] == c)
+                    .map(|j| (p, p + 1, j)),
+            );
+        }
+        let n = order.len();
+        let subset = occurrence == Occurrence::Subset;
+        let accept = if subset { (1..=n).collect() } else { vec![n] };
+        let mut chain = Chain::new(ys, &moves, n + 1, accept);
+        chain.prefix = subset;
+        chain
+    }
+
+    /// The repeat chain with a price on entering each class (`price[class]`).
+    pub(super) fn priced(ys: &[ArrayView2<f64>], classes: &[usize], price: &[f64]) -> Self {
+        let moves: Vec<_> = (0..ys.len()).map(|j| (0, 0, j)).collect();
+        let mut chain = Chain::new(ys, &moves, 1, vec![0]);
+        for row in &mut chain.rows {
+            row.penalty = price[classes[row.template]];
+        }
+        chain
+    }
+
+    /// Exactly one of the templates, aligned to all of the input.
+    pub(super) fn single(ys: &[ArrayView2<f64>]) -> Self {
+        let moves: Vec<_> = (0..ys.len()).map(|j| (0, 1, j)).collect();
+        Chain::new(ys, &moves, 2, vec![1])
+    }
+
+    /// The accepting state with the least cost at the last sample (the first of equals),
+    /// and that cost.
+    fn best_accept(&self, end_cost: &[f64], t: usize) -> (usize, f64) {
+        let last = &end_cost[(t - 1) * self.states..];
+        self.accept
+            .iter()
+            .fold((self.accept[0], f64::INFINITY), |(bs, bc), &s| {
+                if last[s] < bc {
+                    (s, last[s])
+                } else {
+                    (bs, bc)
+                }
+            })
+    }
+
+    /// Per sample and state, the least end cost over the states `<= ` it.
+    fn running_min(&self, end_cost: &[f64]) -> Vec<f64> {
+        let mut pre = end_cost.to_vec();
+        for k in pre.chunks_mut(self.states) {
+            for q in 1..k.len() {
+                k[q] = k[q].min(k[q - 1]);
+            }
+        }
+        pre
+    }
+
+    /// The cost of the best chain over `x` (`inf` if none reaches the end).
+    pub(super) fn cost(&self, x: ArrayView2<f64>) -> f64 {
+        let x = x.as_standard_layout();
+        let xs = x.as_slice().expect("standard layout");
+        let (end_cost, _) = self.forward(xs, x.ncols());
+        self.best_accept(&end_cost, x.nrows()).1
+    }
+
+    /// The forward pass over `xs` (row-major, `d` columns): per sample and chain state, the
+    /// cost of the best chain ending there and its last row.
+    ///
+    /// On x86-64 CPUs with AVX2 the same code is compiled a second time for 4-lane vectors
+    /// (about twice as fast); the operations and their order are the same (no FMA
+    /// contraction in Rust), so the result is bit-identical on every CPU.
+    pub(super) fn forward(&self, xs: &[f64], d: usize) -> (Vec<f64>, Vec<usize>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.forward_avx2(xs, d) };
+        }
+        self.forward_portable(xs, d)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn forward_avx2(&self, xs: &[f64], d: usize) -> (Vec<f64>, Vec<usize>) {
+        self.forward_portable(xs, d)
+    }
+
+    #[inline(always)]
+    pub(super) fn forward_portable(&self, xs: &[f64], d: usize) -> (Vec<f64>, Vec<usize>) {
+        let (t, states) = (xs.len() / d, self.states);
+        let lens = &self.frames.lens;
+        let cells = self.rows.last().map_or(0, |r| r.offset + lens[r.template]);
+        let inf = f64::INFINITY;
+        let (mut cost, mut next) = (vec![inf; cells], vec![inf; cells]);
+        let mut dist = vec![0.0; self.frames.columns[0].len()];
+        let mut end_cost = vec![inf; t * states];
+        let mut end_row = vec![usize::MAX; t * states];
+        let mut alive = vec![false; self.rows.len()];
+        // The running minimum of the previous sample's end costs (prefix chains only).
+        let mut pre = vec![inf; if self.prefix { states } else { 0 }];
+        for k in 0..t {
+            self.frames.distances(&xs[k * d..(k + 1) * d], &mut dist);
+            if self.prefix && k > 0 {
+                let prev = &end_cost[(k - 1) * states..k * states];
+                let mut m = inf;
+                for (p, &e) in pre.iter_mut().zip(prev) {
+                    m = m.min(e);
+                    *p = m;
+                }
+            }
+            for (r, row) in self.rows.iter().enumerate() {
+                let entry = match k {
+                    0 if row.from == 0 || self.prefix => 0.0,
+                    0 => inf,
+                    _ if self.prefix => pre[row.from],
+                    _ => end_cost[(k - 1) * states + row.from],
+                } + row.penalty;
+                // A row nothing has entered yet is all infinite: skip it until it is.
+                if !alive[r] {
+                    if entry == inf {
+                        continue;
+                    }
+                    alive[r] = true;
+                }
+                let (o, len) = (row.offset, lens[row.template]);
+                let dj = &dist[self.frames.offset[row.template]..][..len];
+                relax(&cost[o..o + len], &mut next[o..o + len], dj, entry);
+                let last = next[o + len - 1];
+                let e = k * states + row.to;
+                if last < end_cost[e] {
+                    end_cost[e] = last;
+                    end_row[e] = r;
+                }
+            }
+            std::mem::swap(&mut cost, &mut next);
+        }
+        (end_cost, end_row)
+    }
+
+    /// The best chain over `x`: (template, start, stop, cost) per segment, or `None` if no
+    /// chain reaches the end.
+    pub(super) fn run(&self, x: ArrayView2<f64>) -> Option<Segments> {
+        let x = x.as_standard_layout();
+        let xs = x.as_slice().expect("standard layout");
+        let (t, d, states) = (x.nrows(), x.ncols(), self.states);
+        let (end_cost, end_row) = self.forward(xs, d);
+        let inf = f64::INFINITY;
+        // What a row leaving state f is entered from: that state's end cost, or for prefix
+        // chains the running minimum over the states <= f.
+        let pre = if self.prefix {
+            self.running_min(&end_cost)
+        } else {
+            Vec::new()
+        };
+        let source = if self.prefix { &pre } else { &end_cost };
+        // floor[a * states + f]: the least cost of a chain in state f ending before sample a
+        // (0 for the empty chain): a lower bound of `before(a')` for every a' <= a.
+        let mut floor = vec![inf; (t + 1) * states];
+        floor[0] = 0.0;
+        if self.prefix {
+            floor[..states].fill(0.0);
+        }
+        for a in 1..=t {
+            for f in 0..states {
+                floor[a * states + f] =
+                    floor[(a - 1) * states + f].min(source[(a - 1) * states + f]);
+            }
+        }
+        // Back-track from the best accepting state at the last sample.
+        let mut segs = Vec::new();
+        let (mut k, mut state) = (t, self.best_accept(&end_cost, t).0);
+        while k > 0 {
+            let e = (k - 1) * states + state;
+            let r = end_row[e];
+            if r == usize::MAX {
+                return None;
+            }
+            let (from, penalty) = (self.rows[r].from, self.rows[r].penalty);
+            let before = |a: usize| {
+                (match a {
+                    0 if from == 0 || self.prefix => 0.0,
+                    0 => inf,
+                    _ => source[(a - 1) * states + from],
+                }) + penalty
+            };
+            let lower = |a: usize| floor[a * states + from] + penalty;
+            let a = self.start_of(
+                xs,
+                d,
+                self.rows[r].template,
+                k - 1,
+                end_cost[e],
+                &before,
+                &lower,
+            );
+            segs.push((self.rows[r].template, a, k, end_cost[e] - before(a)));
+            state = match a {
+                _ if !self.prefix => from,
+                0 => 0,
+                // The state the running minimum came from (the first of equals).
+                _ => {
+                    let ends = &end_cost[(a - 1) * states..][..=from];
+                    let m = source[(a - 1) * states + from];
+                    ends.iter().position(|&c| c == m).unwrap_or(0)
+                }
+            };
+            k = a;
+        }
+        (state == 0).then(|| {
+            segs.reverse();
+            segs
+        })
+    }
+
+    /// Where the segment of template `j` that ends at sample `last` started: the `a` that
+    /// minimises `before(a) + cost of warping j onto a..=last`, by the step pattern run
+    /// backwards from `last` (`before(a)` is the best chain ending at `a - 1`). The forward
+    /// pass knows the optimum, `target`: the first start (going back) that reaches it, to
+    /// rounding, is taken. Otherwise costs are non-negative, so the search stops once the
+    /// cheapest frame plus `lower(a)` (a lower bound of `before` at and below `a`) costs
+    /// more than the best start found.
+    #[allow(clippy::too_many_arguments)]
+    fn start_of(
+        &self,
+        xs: &[f64],
+        d: usize,
+        j: usize,
+        last: usize,
+        target: f64,
+        before: &dyn Fn(usize) -> f64,
+        lower: &dyn Fn(usize) -> f64,
+    ) -> usize {
+        // Forward and backward sums of the same terms differ by rounding only.
+        let reached = target + 1e-12 * target.abs() + f64::MIN_POSITIVE;
+        let len = self.frames.lens[j];
+        let inf = f64::INFINITY;
+        let (mut rev, mut nxt) = (vec![inf; len + 2], vec![inf; len + 2]);
+        let mut dist = vec![0.0; len];
+        let (mut best, mut start) = (inf, last);
+        for a in (0..=last).rev() {
+            self.frames
+                .distances_of(j, &xs[a * d..(a + 1) * d], &mut dist);
+            if a == last {
+                nxt[..len].fill(inf);
+                nxt[len - 1] = dist[len - 1]; // 0 + dist: the segment ends on the last frame
+            } else {
+                back_step(&rev, &mut nxt[..len], &dist);
+            }
+            std::mem::swap(&mut rev, &mut nxt);
+            let total = rev[0] + before(a);
+            if total <= reached {
+                return a;
+            }
+            if total <= best {
+                (best, start) = (total, a);
+            }
+            let cheapest = rev[..len].iter().fold(inf, |m, &c| m.min(c));
+            if a > 0 && cheapest + lower(a) >= best {
+                break;
+            }
+        }
+        start
+    }
+}
+
+/// The least cost of warping one of `ys` onto all of `x`; `inf` if none fits.
+pub(super) fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> f64 {
+    if ys.is_empty() || x.nrows() == 0 {
+        return f64::INFINITY;
+    }
+    Chain::single(ys).cost(x)
+}
