@@ -5,12 +5,14 @@
     python benches/harness.py --full       # the whole grid (~15-20 minutes on 2 cores)
     python benches/harness.py --full --profile   # also `perf record` pfcs at the target size
 
-Everything is measured in fresh worker subprocesses (``--worker``, a JSON job on stdin, a JSON
-result on the last stdout line), because the rayon thread count must be set through
-``RAYON_NUM_THREADS`` before ``pfcs`` is imported and because peak RSS (``ru_maxrss``) is per
-process. Within a worker the implementations being compared are interleaved repeat by repeat,
-and medians are reported. Targets are ratios of medians taken in the same run, never
-absolute times. Results: ``bench-results/results.json`` and ``bench-results/scaling.png``.
+The measuring is ``pfcs.bench``'s (the engine of ``pfcs bench``, shipped in the wheel): the
+generated data (``make_demo``, ``make_subtasks``), the implementations (pfcs's methods,
+the SciPy, NumPy and stumpy baselines, the authors' loops, the FFT-work bound), the
+verification before timing (``compare``), the interleaved medians (``time_group``), the
+peak memory, and the fresh worker process per job (``run_worker``: ``RAYON_NUM_THREADS``
+must be set before ``pfcs`` is imported, and peak RSS is per process). This file is the
+issue's plan of jobs, its targets (ratios of medians taken in the same run, never absolute
+times) and its report: ``bench-results/results.json``, ``results.md`` and ``scaling.png``.
 See benches/README.md for what every column means.
 """
 from __future__ import annotations
@@ -19,13 +21,15 @@ import argparse
 import json
 import math
 import os
+import pickle
 import platform
-import resource
 import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+from pfcs.bench import fit_slope, fmt_s, markdown_table as table, run_worker as _run_worker
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -35,6 +39,7 @@ OUT = REPO / "bench-results"
 TARGET = dict(T=10**6, d=3, M=5, t=2000)
 # The real task.
 TABLE_TASK = "fetch_recorded_demo_1730997119"
+
 
 def pfcs_plan(T, t, d, M, metric="sse", method="auto"):
     """What pfcs would do for M sub-tasks of t samples (its own cost model, asked through
@@ -49,502 +54,86 @@ def direct_cost_s(T, t, d, M, metric="sse"):
     return pfcs_plan(T, t, d, M, metric)["direct_s"]
 
 
-def fft_block(T, t, d, M, metric="sse"):
-    p = pfcs_plan(T, t, d, M, metric, "fft")
-    return p["block"], p["blocks"]
-
-
 # ---------------------------------------------------------------------------------------
-# data
+# the harness's jobs, as pfcs.bench jobs
 
 
-def make_demo(T, d, seed):
-    """A smooth random-walk-like trajectory: AR(1) (Ornstein-Uhlenbeck) velocity, integrated.
-
-    Generated in chunks so that data generation does not raise the peak RSS above the size
-    of X itself."""
-    import numpy as np
-    from scipy.signal import lfilter
-
-    rng = np.random.default_rng(seed)
-    X = np.empty((T, d))
-    a, chunk = 0.995, 1 << 17
-    zi = np.zeros((1, d))
-    pos = rng.uniform(-1, 1, d)
-    for s in range(0, T, chunk):
-        n = min(chunk, T - s)
-        v, zi = lfilter([1.0], [1.0, -a], rng.standard_normal((n, d)), axis=0, zi=zi)
-        X[s : s + n] = pos + 1e-3 * np.cumsum(v, axis=0)
-        pos = X[s + n - 1].copy()
-    return X
+def _generated(job):
+    return {"kind": "generate", **{k: job[k] for k in ("T", "d", "M", "t", "seed")}}
 
 
-def make_subtasks(X, M, t, seed, noise=0.02):
-    """M sub-tasks of exactly t samples cut from X (spread over it), plus Gaussian noise of
-    `noise` x the cut's per-dimension standard deviation."""
-    import numpy as np
-
-    rng = np.random.default_rng(seed + 1)
-    T = len(X)
-    span = T // M
-    ys = []
-    for i in range(M):
-        if span >= t:
-            o = i * span + int(rng.integers(0, span - t + 1))
-        else:
-            o = int(rng.integers(0, T - t + 1))
-        cut = X[o : o + t]
-        ys.append(cut + noise * (cut.std(axis=0) + 1e-12) * rng.standard_normal(cut.shape))
-    return ys
+_TABLE_INPUTS = {}
 
 
-# ---------------------------------------------------------------------------------------
-# implementations. Each returns (labels, Q, curves); Q is (T, M) for pfcs, (M, T) otherwise.
+def _table_data():
+    """The real task and its paper representatives, pickled once for the workers."""
+    if "spec" not in _TABLE_INPUTS:
+        import pfcs.io
+
+        ts = pfcs.io.load_table_setting()
+        X, ys = ts.full_tasks[TABLE_TASK], ts.templates()
+        OUT.mkdir(parents=True, exist_ok=True)
+        path = OUT / "table-inputs.pickle"
+        path.write_bytes(pickle.dumps((X, list(ys))))
+        _TABLE_INPUTS.update(spec={"kind": "pickle", "path": str(path)}, lengths=[len(y) for y in ys], d=X.shape[1],
+                             T=len(X))
+    return _TABLE_INPUTS
 
 
-def pfcs_impl(method):
-    def run(X, ys, metric, mode):
-        import pfcs
-
-        s = pfcs.segment(X, ys, metric, mode, method)
-        # Q is passed as the Segmentation itself: newer pfcs computes `scores` lazily, and
-        # only verification (compare) reads it, so timings never include it.
-        return s.labels, s, s.curves
-
-    return run
-
-
-def _windowed(v, t):
-    """Sums of v[n:n+t] for n = 0 .. len(v)-t, by cumulative sum."""
-    import numpy as np
-
-    c = np.concatenate(([0.0], np.cumsum(v)))
-    return c[t:] - c[:-t]
-
-
-def _unit_tangents(A):
-    import numpy as np
-
-    D = np.diff(A, axis=0)
-    nrm = np.sqrt((D * D).sum(axis=1))[:, None]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(nrm > 0, D / nrm, 0.0)
+def bench_job(job):
+    """A harness job as a pfcs.bench job (see pfcs.bench.measure)."""
+    kind, tags = job["type"], {"group": job.get("group"), "pair": job.get("pair")}
+    if kind == "timing":
+        mode = job.get("mode", "fill")
+        groups = [[{"impl": i, "metric": m, "mode": mode} for i in job["impls"]] for m in job["metrics"]]
+        return {"data": _generated(job), "groups": groups, "repeats": job["repeats"], "verify": job.get("verify"), "tags": tags}
+    if kind == "memory":
+        return {"data": _generated(job), "groups": [[{"impl": job["impl"], "metric": job["metric"], "mode": job["mode"]}]],
+                "repeats": 0, "memory": True, "tags": tags}
+    if kind == "table":
+        groups = [[{"impl": f"pfcs-{m}", "metric": metric, "mode": mode} for m in ("auto", "direct", "fft")]
+                  for metric in job["metrics"] for mode in ("fill", "gaps")]
+        return {"data": _table_data()["spec"], "groups": groups, "repeats": job["repeats"], "tags": tags}
+    if kind == "authors":
+        groups = [[{"impl": "pfcs-direct", "metric": m, "mode": "gaps"}, {"impl": "authors", "metric": m, "mode": "gaps"}]
+                  for m in job["metrics"]]
+        return {"data": _generated(job), "groups": groups, "repeats": job["repeats"], "verify": True, "tags": tags}
+    if kind == "profile-loop":
+        return {"data": _generated(job), "groups": [[{"impl": "pfcs-auto", "metric": job["metric"], "mode": "fill"}]],
+                "repeats": job["calls"], "tags": tags}
+    raise ValueError(f"unknown job type {kind!r}")
 
 
-def _transformed(X, ys, metric):
-    """What is correlated: unit tangents (COS), positions centred on X's mean (SSE, which is
-    translation invariant; centring is what a careful user does for precision), or raw (CCS)."""
-    if metric == "cos":
-        return _unit_tangents(X), [_unit_tangents(y) for y in ys]
-    if metric == "sse":
-        mu = X.mean(axis=0)
-        return X - mu, [y - mu for y in ys]
-    return X, list(ys)
-
-
-def q_and_assign(curves, T, lengths, mode):
-    """Sliding maximum by scipy.ndimage.maximum_filter1d -> Q (M, T); then fill or gaps."""
-    import numpy as np
-    from scipy.ndimage import maximum_filter1d
-
-    M = len(curves)
-    Q = np.empty((M, T))
-    for i, s in enumerate(curves):
-        t = lengths[i]
-        ext = np.full(T + t - 1, -np.inf)
-        ext[t - 1 : t - 1 + len(s)] = s
-        Q[i] = maximum_filter1d(ext, t, mode="constant", cval=-np.inf)[t // 2 : t // 2 + T]
-    if mode == "fill":
-        return Q.argmax(axis=0), Q
-    return gaps_numpy(Q.copy(), lengths), Q
-
-
-def gaps_numpy(Q, lengths):
-    """The paper's Algorithm 1 (spec semantics) on Q (M, T), vectorised, mutating Q."""
-    import numpy as np
-
-    M, T = Q.shape
-    Z = np.full(T, -1, dtype=np.int64)
-    colarg = Q.argmax(axis=1)
-    colmax = Q[np.arange(M), colarg]
-    while True:
-        i = int(colmax.argmax())
-        if colmax[i] == -np.inf:
-            break
-        j = int(colarg[i])
-        free = Z[j : j + lengths[i]] == -1
-        k = len(free) if free.all() else int(free.argmin())
-        Z[j : j + k] = i
-        Q[i] = -np.inf
-        colmax[i] = -np.inf
-        if k:
-            Q[:, j : j + k] = -np.inf
-            for r in np.nonzero((colarg >= j) & (colarg < j + k) & (colmax > -np.inf))[0]:
-                colarg[r] = Q[r].argmax()
-                colmax[r] = Q[r, colarg[r]]
-    return Z
-
-
-def scipy_impl(kind):
-    """The vectorised NumPy/SciPy baseline: one fftconvolve/oaconvolve per template and
-    dimension (correlation = convolution with the reversed template), SSE by the expansion
-    with windowed energies from a cumulative sum, COS as CCS of unit tangents."""
-
-    def run(X, ys, metric, mode):
-        import numpy as np
-        from scipy import signal
-
-        conv = signal.fftconvolve if kind == "fft" else signal.oaconvolve
-        V, Us = _transformed(X, ys, metric)
-        cols = [np.ascontiguousarray(V[:, j]) for j in range(V.shape[1])]
-        energy = _windowed_prep = None
-        if metric == "sse":
-            energy = np.concatenate(([0.0], np.cumsum((V * V).sum(axis=1))))
-        curves = []
-        for U in Us:
-            u = len(U)
-            s = conv(cols[0], U[::-1, 0], mode="valid")
-            for j in range(1, V.shape[1]):
-                s += conv(cols[j], U[::-1, j], mode="valid")
-            if metric == "sse":
-                s = 2.0 * s - (U * U).sum() - (energy[u:] - energy[:-u])
-            curves.append(s)
-        del _windowed_prep
-        labels, Q = q_and_assign(curves, len(X), [len(y) for y in ys], mode)
-        return labels, Q, curves
-
-    return run
-
-
-def stumpy_run(X, ys, metric, mode):
-    """stumpy.mass(Q, T, normalize=False) per template and dimension: Euclidean distance
-    profiles D_j. SSE = -sum_j D_j^2. COS (and CCS) from the same distances:
-    sum_j D_j^2 = sum||u||^2 + windowed sum||v||^2 - 2 sum u.v, so
-    s = (sum||u||^2 + windowed sum||v||^2 - sum_j D_j^2) / 2, on unit tangents for COS.
-    Data transformed (tangents / centring) exactly as for the SciPy baseline."""
-    import numpy as np
-    import stumpy
-
-    V, Us = _transformed(X, ys, metric)
-    cols = [np.ascontiguousarray(V[:, j]) for j in range(V.shape[1])]
-    energy = None
-    if metric != "sse":
-        energy = np.concatenate(([0.0], np.cumsum((V * V).sum(axis=1))))
-    curves = []
-    for U in Us:
-        u = len(U)
-        D2 = None
-        for j in range(V.shape[1]):
-            D = stumpy.mass(np.ascontiguousarray(U[:, j]), cols[j], normalize=False)
-            D2 = D * D if D2 is None else D2 + D * D
-        if metric == "sse":
-            s = -D2
-        else:
-            s = 0.5 * ((U * U).sum() + (energy[u:] - energy[:-u]) - D2)
-        curves.append(s)
-    labels, Q = q_and_assign(curves, len(X), [len(y) for y in ys], mode)
-    return labels, Q, curves
-
-
-def authors_run(X, ys, metric, mode="gaps"):
-    """The authors' algorithm as written (paper, Algorithm 1): Python loops, SIM on row
-    vectors with NumPy, Q updated sample by sample; then the gaps assignment. Tangents for
-    COS are precomputed once (a favour: Algorithm 1 would difference inside SIM)."""
-    import numpy as np
-
-    T, M = len(X), len(ys)
-    Q = np.full((T, M), -np.inf)
-    if metric == "cos":
-        A = np.diff(X, axis=0)
-    else:
-        A = X
-    curves = []
-    for i, Y in enumerate(ys):
-        t = len(Y)
-        B = np.diff(Y, axis=0) if metric == "cos" else Y
-        terms = len(B)
-        s = np.zeros(T - t + 1)
-        for j in range(T - t + 1):
-            acc = 0.0
-            for m in range(terms):
-                y, x = B[m], A[m + j]
-                if metric == "ccs":
-                    acc += np.dot(y, x)
-                elif metric == "sse":
-                    e = y - x
-                    acc += -np.dot(e, e)
-                else:
-                    na, nb = np.linalg.norm(y), np.linalg.norm(x)
-                    acc += np.dot(y, x) / (na * nb) if na > 0 and nb > 0 else 0.0
-            s[j] = acc
-            for k in range(j, j + t):
-                if acc > Q[k, i]:
-                    Q[k, i] = acc
-        curves.append(s)
-    Qc = Q.copy()
-    if mode == "fill":
-        return Q.argmax(axis=1), Qc, curves
-    Z = np.full(T, -1, dtype=np.int64)
-    while Q.max() > -np.inf:
-        i = int(Q.max(axis=0).argmax())
-        j = int(Q[:, i].argmax())
-        k = 0
-        while j + k < T and k < len(ys[i]) and Z[j + k] == -1:
-            k += 1
-        Z[j : j + k] = i
-        Q[:, i] = -np.inf
-        Q[j : j + k, :] = -np.inf
-    return Z, Qc, curves
-
-
-def fft_bound_impl(T, t, d, M, metric):
-    """The FFT work alone, as pfcs has to do it: `blocks` x (d forward + M inverse) real FFTs
-    of pfcs's block size n, with numpy's pocketfft (batched, so no Python overhead)."""
-
-    def setup():
-        import numpy as np
-
-        n, blocks = fft_block(T, t, d, M, metric)
-        fwd_in = np.random.default_rng(0).standard_normal((blocks * d, n))
-        inv_in = np.fft.rfft(np.random.default_rng(1).standard_normal((blocks * M, n)), axis=1)
-        return n, blocks, fwd_in, inv_in
-
-    state = {}
-
-    def run(X, ys, metric_, mode):
-        import numpy as np
-
-        if not state:
-            state["v"] = setup()
-        n, blocks, fwd_in, inv_in = state["v"]
-        np.fft.rfft(fwd_in, axis=1)
-        np.fft.irfft(inv_in, n=n, axis=1)
-        return None, None, None
-
-    return run
-
-
-IMPLS = {
-    "pfcs-auto": pfcs_impl("auto"),
-    "pfcs-direct": pfcs_impl("direct"),
-    "pfcs-fft": pfcs_impl("fft"),
-    "scipy-fft": scipy_impl("fft"),
-    "scipy-oa": scipy_impl("oa"),
-    "stumpy": stumpy_run,
-    "authors": authors_run,
-}
-
-
-def compare(ref, got):
-    """Relative agreement of (labels, Q, curves): per sub-task max|diff| / max|ref|."""
-    import numpy as np
-
-    rl, rq, rc = ref
-    gl, gq, gc = got
-    rq, gq = getattr(rq, "scores", rq), getattr(gq, "scores", gq)
-    rq = np.asarray(rq)
-    gq = np.asarray(gq)
-    if gq.shape != rq.shape:
-        gq = gq.T
-    crel = max(float(np.abs(a - b).max() / max(np.abs(a).max(), 1e-300)) for a, b in zip(rc, gc))
-    qrel = max(
-        float(np.abs(rq[:, i] - gq[:, i]).max() / max(np.abs(rq[:, i]).max(), 1e-300))
-        for i in range(rq.shape[1])
-    )
-    return {"curve_rel": crel, "q_rel": qrel, "label_agree": float((np.asarray(rl) == np.asarray(gl)).mean())}
-
-
-# ---------------------------------------------------------------------------------------
-# worker side
-
-
-def _rss_kb():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-
-
-def _reset_peak():
-    """Reset the kernel's peak-RSS mark (Linux >= 4.0) so ru_maxrss starts from the current
-    RSS; returns whether that worked (else the baseline is the peak so far)."""
-    try:
-        with open("/proc/self/clear_refs", "w") as f:
-            f.write("5")
-        return True
-    except OSError:
-        return False
-
-
-def time_group(fns, repeats, min_sample=0.02, slow=1.0, slow_repeats=3, first=None):
-    """Median per-call seconds of each fn, interleaved: repeat r runs every fn once (in an
-    order rotated by r). Fast fns are looped so that one sample takes >= min_sample. The
-    first (warm-up) call is not timed into the samples; `first` may give its duration when
-    the caller already made it (the verification call)."""
-    first, number = dict(first or {}), {}
-    for name, fn in fns.items():
-        if name not in first:
-            t0 = time.perf_counter()
-            fn()
-            first[name] = time.perf_counter() - t0
-        number[name] = max(1, int(math.ceil(min_sample / max(first[name], 1e-7))))
-    reps = {n: (slow_repeats if first[n] > slow else repeats) for n in fns}
-    samples = {n: [] for n in fns}
-    names = list(fns)
-    for r in range(max(reps.values())):
-        order = names[r % len(names):] + names[: r % len(names)]
-        for n in order:
-            if len(samples[n]) >= reps[n]:
+def run_worker(job, threads, prefix=None, timeout=1800):
+    """Run a harness job in a fresh pfcs.bench worker; records in the harness's kinds."""
+    recs = _run_worker(bench_job(job), threads, prefix=prefix, timeout=timeout)
+    kind = job["type"]
+    for r in recs:
+        if kind == "memory":
+            T, d, M = r["T"], r["d"], r["M"]
+            xb, qb, delta = 8 * T * d, 8 * T * M, r["call_bytes"]
+            r.update(kind="mem", seconds=r["median_s"], delta_bytes=delta, x_bytes=xb, q_bytes=qb,
+                     delta_over_xq=delta / (xb + qb), total_over_xq=(xb + delta) / (xb + qb))
+        elif kind == "table":
+            r["kind"] = "table"
+    if kind == "authors":
+        tab = _table_data()
+        out = []
+        for r in recs:
+            if r["impl"] != "authors":
                 continue
-            fn, k = fns[n], number[n]
-            t0 = time.perf_counter()
-            for _ in range(k):
-                fn()
-            samples[n].append((time.perf_counter() - t0) / k)
-    return {n: {"median_s": statistics.median(s), "samples_s": s, "number": number[n]} for n, s in samples.items()}
-
-
-def job_timing(job):
-    """One (T, d, M, t) data set; for each metric verify then time the listed implementations."""
-    X = make_demo(job["T"], job["d"], job["seed"])
-    ys = make_subtasks(X, job["M"], job["t"], job["seed"])
-    mode = job.get("mode", "fill")
-    out = []
-    for metric in job["metrics"]:
-        fns, checks, first = {}, {}, {}
-        ref = None
-        for name in job["impls"]:
-            if name == "fft-bound":
-                impl = fft_bound_impl(job["T"], job["t"], job["d"], job["M"], metric)
-            else:
-                impl = IMPLS[name]
-            if job.get("verify") and name not in ("fft-bound",):
-                t0 = time.perf_counter()
-                res = impl(X, ys, metric, mode)
-                first[name] = time.perf_counter() - t0
-                if ref is None:
-                    ref = res  # the first listed (pfcs) implementation is the reference
-                else:
-                    checks[name] = compare(ref, res)
-                del res
-            fns[name] = (lambda impl=impl, metric=metric: impl(X, ys, metric, mode) and None)
-        ref = None
-        timed = time_group(fns, job["repeats"], first=first)
-        for name, r in timed.items():
-            rec = dict(kind="time", impl=name, threads=job["threads"], metric=metric, mode=mode,
-                       T=job["T"], d=job["d"], M=job["M"], t=job["t"], group=job.get("group"),
-                       pair=job.get("pair"), **r)
-            if name in checks:
-                rec["check"] = checks[name]
-            out.append(rec)
-    return out
-
-
-def job_memory(job):
-    """Peak RSS of one call of one implementation, beyond imports and the generated data."""
-    import numpy as np  # noqa: F401
-
-    if job["impl"].startswith("pfcs"):
-        import pfcs  # noqa: F401
-    if job["impl"] == "stumpy":
-        import stumpy  # noqa: F401
-    X = make_demo(job["T"], job["d"], job["seed"])
-    ys = make_subtasks(X, job["M"], job["t"], job["seed"])
-    # warm up code paths (JIT, FFT plans, thread pool) on a small problem
-    IMPLS[job["impl"]](X[: 4 * job["t"]], ys, job["metric"], job["mode"])
-    reset = _reset_peak()
-    base = _rss_kb()
-    t0 = time.perf_counter()
-    res = IMPLS[job["impl"]](X, ys, job["metric"], job["mode"])
-    dt = time.perf_counter() - t0
-    peak = _rss_kb()
-    del res
-    T, d, M = job["T"], job["d"], job["M"]
-    xb, qb = 8 * T * d, 8 * T * M
-    delta = (peak - base) * 1024
-    return [dict(kind="mem", impl=job["impl"], threads=job["threads"], metric=job["metric"], mode=job["mode"],
-                 T=T, d=d, M=M, t=job["t"], group=job.get("group"), seconds=dt, peak_reset=reset,
-                 base_bytes=base * 1024, delta_bytes=delta, x_bytes=xb, q_bytes=qb,
-                 delta_over_xq=delta / (xb + qb), total_over_xq=(xb + delta) / (xb + qb))]
-
-
-def job_authors(job):
-    """The authors' loops at a small size, verified against pfcs, extrapolated by
-    sum_i (T - t_i + 1) t_i d to the table-setting task."""
-    import pfcs
-    import pfcs.io
-
-    T, t, M, d = job["T"], job["t"], job["M"], job["d"]
-    X = make_demo(T, d, job["seed"])
-    ys = make_subtasks(X, M, t, job["seed"])
-    ts = pfcs.io.load_table_setting()
-    Xr = ts.full_tasks[TABLE_TASK]
-    yr = ts.templates()
-    work_small = sum((T - len(y) + 1) * len(y) * d for y in ys)
-    work_table = sum((len(Xr) - len(y) + 1) * len(y) * Xr.shape[1] for y in yr)
-    out = []
-    for metric in job["metrics"]:
-        ref = IMPLS["pfcs-direct"](X, ys, metric, "gaps")
-        chk = compare(ref, authors_run(X, ys, metric, "gaps"))
-        timed = time_group({"authors": lambda metric=metric: authors_run(X, ys, metric, "gaps")}, job["repeats"])
-        r = timed["authors"]
-        out.append(dict(kind="authors", impl="authors", threads=1, metric=metric, mode="gaps", T=T, d=d, M=M, t=t,
-                        check=chk, work_small=work_small, work_table=work_table,
-                        extrapolated_table_s=r["median_s"] * work_table / work_small, **r))
-    return out
-
-
-def job_table(job):
-    """pfcs on the real table-setting task, every metric, both modes."""
-    import pfcs
-    import pfcs.io
-
-    ts = pfcs.io.load_table_setting()
-    X = ts.full_tasks[TABLE_TASK]
-    ys = ts.templates()
-    out = []
-    for metric in job["metrics"]:
-        for mode in ("fill", "gaps"):
-            fns = {f"pfcs-{m}": (lambda m=m, metric=metric, mode=mode: pfcs.segment(X, ys, metric, mode, m) and None)
-                   for m in ("auto", "direct", "fft")}
-            for name, r in time_group(fns, job["repeats"]).items():
-                out.append(dict(kind="table", impl=name, threads=job["threads"], metric=metric, mode=mode,
-                                T=len(X), d=X.shape[1], M=len(ys), t=[len(y) for y in ys], **r))
-    return out
-
-
-def job_profile_loop(job):
-    """A plain loop for an external profiler."""
-    import pfcs
-    import pfcs.io
-
-    X = make_demo(job["T"], job["d"], job["seed"])
-    ys = make_subtasks(X, job["M"], job["t"], job["seed"])
-    t0 = time.perf_counter()
-    for _ in range(job["calls"]):
-        pfcs.segment(X, ys, job["metric"], job.get("mode", "fill"), "auto")
-    return [dict(kind="profile-loop", seconds=time.perf_counter() - t0, **job)]
-
-
-def worker_main():
-    job = json.loads(sys.stdin.read())
-    fn = {"timing": job_timing, "memory": job_memory, "authors": job_authors, "table": job_table,
-          "profile-loop": job_profile_loop}[job["type"]]
-    res = fn(job)
-    sys.stdout.write("\n" + json.dumps(res) + "\n")
+            T, d = r["T"], r["d"]
+            work_small = sum((T - t + 1) * t * d for t in [job["t"]] * job["M"])
+            work_table = sum((tab["T"] - t + 1) * t * tab["d"] for t in tab["lengths"])
+            r.update(kind="authors", work_small=work_small, work_table=work_table,
+                     extrapolated_table_s=r["median_s"] * work_table / work_small)
+            out.append(r)
+        return out
+    return recs
 
 
 # ---------------------------------------------------------------------------------------
 # parent side
-
-
-def run_worker(job, threads, prefix=None, timeout=1800):
-    env = dict(os.environ)
-    env.update(RAYON_NUM_THREADS=str(threads), OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
-               MKL_NUM_THREADS="1", NUMBA_NUM_THREADS=str(threads))
-    job = dict(job, threads=threads)
-    cmd = (prefix or []) + [sys.executable, str(Path(__file__).resolve()), "--worker"]
-    p = subprocess.run(cmd, input=json.dumps(job), capture_output=True, text=True, env=env, timeout=timeout)
-    if p.returncode != 0:
-        raise RuntimeError(f"worker failed ({job['type']}): {p.stderr[-3000:]}")
-    return json.loads(p.stdout.strip().splitlines()[-1])
 
 
 def plan(full):
@@ -633,17 +222,6 @@ def med(recs, **kw):
         if all(r.get(k) == v for k, v in kw.items()):
             return r
     return None
-
-
-def fit_slope(points):
-    import numpy as np
-
-    pts = sorted(points)
-    if len(pts) < 2:
-        return float("nan")
-    x = np.log10([p[0] for p in pts])
-    y = np.log10([p[1] for p in pts])
-    return float(np.polyfit(x, y, 1)[0])
 
 
 def targets(recs):
@@ -746,53 +324,24 @@ def targets(recs):
 
 
 def _labels_only_memory(T=2_000_000, M=5, t=2000):
-    """Peak-RSS growth of `pfcs.labels` (fill) in a fresh process: (bytes, ok).
+    """Peak-RSS growth of `pfcs.labels` (fill) in a fresh pfcs.bench worker: (bytes, ok).
 
     O(T + M) beyond X means about 8 T bytes of labels plus fixed pieces; it passes when the
     growth stays under 16 T bytes + 64 MiB (Q alone would be 8 T M bytes).
     """
-    code = f"""
-import resource, numpy as np, pfcs
-T, M, t = {T}, {M}, {t}
-X = np.empty((T, 3)); rng = np.random.default_rng(0); acc = np.zeros(3)
-for a in range(0, T, 100_000):
-    c = np.cumsum(rng.standard_normal((100_000, 3)), 0) * 1e-3 + acc; X[a:a + 100_000] = c; acc = c[-1]
-ys = [X[i * (T // M):i * (T // M) + t].copy() for i in range(M)]
-pfcs.labels(X[:50_000], ys, metric="sse")  # warm-up: plans, thread pool
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-pfcs.labels(X, ys, metric="sse")
-print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - base) * 1024)
-"""
     if not hasattr(__import__("pfcs"), "labels"):
         return None, False
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    job = dict(type="memory", group="labels-memory", impl="pfcs-labels", metric="sse", mode="fill", T=T, d=3, M=M, t=t,
+               seed=0)
     try:
-        grown = int(p.stdout.strip().splitlines()[-1])
-    except (ValueError, IndexError):
+        grown = run_worker(job, None)[0]["call_bytes"]
+    except (RuntimeError, IndexError, KeyError):
         return None, False
     return grown, grown <= 16 * T + 64 * 2**20
 
 
 # ---------------------------------------------------------------------------------------
 # reporting
-
-
-def fmt_s(s):
-    if s is None:
-        return "-"
-    if s >= 1:
-        return f"{s:.2f} s"
-    if s >= 1e-3:
-        return f"{s * 1e3:.1f} ms"
-    return f"{s * 1e6:.0f} us"
-
-
-def table(headers, rows):
-    """Markdown table text."""
-    rows = [[str(c) for c in r] for r in rows]
-    w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(headers)]
-    line = lambda cells: "| " + " | ".join(c.ljust(w[i]) for i, c in enumerate(cells)) + " |"
-    return "\n".join([line(headers), "|" + "|".join("-" * (x + 2) for x in w) + "|"] + [line(r) for r in rows])
 
 
 def report(recs, tg):
@@ -984,12 +533,9 @@ def main():
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true", help="a few-minute run (default)")
     g.add_argument("--full", action="store_true", help="the whole grid (~15-20 min)")
-    g.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--profile", action="store_true", help="also perf-record pfcs at T=1e6, d=3, M=5, t=2000")
     ap.add_argument("--out", default=str(OUT), help="output folder (default bench-results/)")
     args = ap.parse_args()
-    if args.worker:
-        return worker_main()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     full = bool(args.full)

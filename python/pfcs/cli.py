@@ -84,6 +84,9 @@ def _channels_arg(text: str) -> List[str]:
     return names
 
 
+#: What `pfcs demo` scores: pfcs's default method first, then the paper's metrics.
+DEMO_METRICS = ("warp", "ccs", "sse", "cos")
+
 #: What `pfcs segment` uses for Fetch .h5 inputs without --channels (metric warp).
 RECOMMENDED_CHANNELS = ("position", "gripper_log")
 
@@ -144,7 +147,10 @@ def _channel_inputs(args: argparse.Namespace, paths: Sequence[str]):
     return load, join
 
 
-def cmd_segment(args: argparse.Namespace) -> int:
+def _load_inputs(args: argparse.Namespace):
+    """The inputs of `pfcs segment` (also `pfcs bench` on files): (demo, subtasks) as
+    segment() takes them (channels stay channels), the arrays plotted, and what --plot
+    draws of an array."""
     from . import io
     from .preprocess import parse_smoothing
 
@@ -176,6 +182,11 @@ def cmd_segment(args: argparse.Namespace) -> int:
     given = (demo, subtasks)  # channels stay channels: segment() decides per channel what it compares
     if multi is not None:
         demo, subtasks, view = multi[1](demo, subtasks)
+    return given, (demo, subtasks), view, smooth
+
+
+def cmd_segment(args: argparse.Namespace) -> int:
+    given, (demo, subtasks), view, smooth = _load_inputs(args)
     features = getattr(args, "features", None)
     seg = segment(*given, metric=args.metric, mode=args.mode, method=args.method,
                   **({} if features is None else {"features": features}))
@@ -190,6 +201,10 @@ def cmd_segment(args: argparse.Namespace) -> int:
         first = {n: y[0] if isinstance(y, list) else y for n, y in subtasks.items()}
         plot.save(plot.trajectory(view(demo), seg, subtasks={n: view(y) for n, y in first.items()}, title=Path(args.demo).name), args.plot)
         print(f"wrote {args.plot}")
+    if getattr(args, "report", None):
+        from .report import write_report
+
+        print(f"wrote {write_report(args.report, given[0], seg, given[1], title=Path(args.demo).name)}")
     return 0
 
 
@@ -216,8 +231,12 @@ def cmd_batch(args: argparse.Namespace) -> int:
     from . import io
     from .batch import _options_for
 
+    multi = _channel_inputs(args, paths + [f for _, f in args.subtask])  # --channels, as for pfcs segment
     subtasks = {}
     for name, f in args.subtask:
+        if multi is not None:
+            subtasks[name] = multi[0](f, smooth)
+            continue
         data = io.load(f, **_options_for(f, options))
         subtasks[name] = data if smooth.kind == "none" else smooth(data)
     result = segment_many(
@@ -225,6 +244,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         progress=not args.no_progress, client=args.scheduler, load_options=options,
         preprocess=None if smooth.kind == "none" else smooth,
         on_error="record" if args.keep_going else "raise",
+        channels=None if multi is None else (args.channels or RECOMMENDED_CHANNELS),
     )
     print(result)
     for name, err in result.errors.items():
@@ -272,7 +292,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if getattr(args, "speed", False):  # each shape at its own speed: COS vs warp (no figure)
         print(handwriting.speed_run(n_words=args.words, seed=args.seed, connect=args.connect))
         return 0
-    result = handwriting.run(n_words=args.words, seed=args.seed)
+    # pfcs's default (warp) first, beside the paper's three metrics, each scored on the same words
+    result = handwriting.run(n_words=args.words, seed=args.seed, metrics=DEMO_METRICS)
     print(result)
     if args.figure:
         path = handwriting.figure(result, args.figure)
@@ -311,6 +332,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
     s.add_argument("--out", metavar="FILE", help="write the result to .json (segments and labels) or .csv (segments)")
     s.add_argument("--plot", metavar="FILE", help="write a trajectory figure (.png or .pdf)")
+    s.add_argument("--report", metavar="FILE", help="write an interactive HTML report (one self-contained file: channels, "
+                   "segments and their confidence, the trajectory, the sub-tasks; zoomable)")
     s.add_argument("--channels", type=_channels_arg, default=None, metavar="C1,C2",
                    help="Fetch .h5 inputs: channels to segment together, e.g. position,gripper (resampled onto the "
                         "position clock, each divided by its spread in the sub-tasks); see pfcs.io.load_channels")
@@ -330,6 +353,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed (default: auto)")
     b.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
     b.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
+    b.add_argument("--channels", type=_channels_arg, default=None, metavar="C1,C2",
+                   help="Fetch .h5 inputs: channels to segment together, as for pfcs segment (default for warp: "
+                        "position,gripper_log where the files have a gripper)")
     b.add_argument("--out", metavar="FILE", help="write the segment table: .csv, .json (segments and summary) or .parquet")
     b.add_argument("--summary", metavar="FILE", help="write the per-demonstration summary: .csv, .json or .parquet")
     b.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786 (needs pfcs[dask])")
@@ -354,7 +380,8 @@ def parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="the handwriting experiment on LASA shapes (ships with the package)", description=(
         "The paper's handwriting experiment rebuilt on real human handwriting (LASA): words of several "
-        "shapes drawn in one stroke, segmented with separately drawn shapes; Table-I-style accuracy."))
+        "shapes drawn in one stroke, segmented with separately drawn shapes; Table-I-style accuracy of "
+        "pfcs's default method (warp) beside the paper's metrics (CCS, SSE, COS; gaps)."))
     d.add_argument("--words", type=int, default=50, help="number of words (default: 50)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     d.add_argument("--figure", metavar="FILE", default="pfcs-demo.png", help="figure path (default: pfcs-demo.png; '' for none)")
@@ -362,6 +389,10 @@ def parser() -> argparse.ArgumentParser:
                    "the paper's COS against warp on velocity, ms per word; no figure (seed 1: tuning, 2 and 3: held out)")
     d.add_argument("--connect", action="store_true", help="with --speed: a connecting stroke (5-15 mm, not scored) between shapes")
     d.set_defaults(func=cmd_demo)
+
+    from .bench import add_parser as add_bench
+
+    add_bench(sub)
     return p
 
 
