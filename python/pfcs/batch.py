@@ -111,8 +111,6 @@ def _demo_items(demos: Any) -> List[Tuple[str, Any]]:
 
 
 def _subtask_dict(subtasks: Any, load_options: Mapping[str, Any]) -> Dict[str, np.ndarray]:
-    from . import io
-
     if not isinstance(subtasks, Mapping):
         if isinstance(subtasks, np.ndarray) or isinstance(subtasks, (str, bytes)):
             raise TypeError("subtasks must be a mapping name -> array (or file path), or a list of arrays")
@@ -120,11 +118,32 @@ def _subtask_dict(subtasks: Any, load_options: Mapping[str, Any]) -> Dict[str, n
     out: Dict[str, np.ndarray] = {}
     for name, v in subtasks.items():
         if isinstance(v, (str, os.PathLike)):
-            v = io.load(v, **_options_for(v, load_options))
+            v = _load(v, load_options)
+        if _is_channels(v):  # channels stay channels: segment() combines them
+            out[str(name)] = v
+            continue
         out[str(name)] = np.ascontiguousarray(as_matrix(v, f"sub-task {str(name)!r}"))
     if not out:
         raise ValueError("no sub-tasks given.")
     return out
+
+
+def _is_channels(v: Any) -> bool:
+    from .channels import Demonstration
+
+    return isinstance(v, (Mapping, Demonstration))
+
+
+def _load(path: PathLike, load_options: Mapping[str, Any]) -> Any:
+    """A demonstration file: with ``channels`` in the options (Fetch .h5 files) the
+    :class:`pfcs.channels.Demonstration` of :func:`pfcs.io.load_channels`, else the array
+    of :func:`pfcs.io.load`."""
+    from . import io
+
+    channels = load_options.get("channels")
+    if channels:
+        return io.load_channels(path, list(channels))
+    return io.load(path, **_options_for(path, load_options))
 
 
 def _options_for(path: PathLike, load_options: Mapping[str, Any]) -> Dict[str, Any]:
@@ -132,6 +151,7 @@ def _options_for(path: PathLike, load_options: Mapping[str, Any]) -> Dict[str, A
     from .io import _is_bag_path
 
     opts = dict(load_options)
+    opts.pop("channels", None)  # read by _load
     if not _is_bag_path(path):
         for k in ("topic", "frame", "field", "joints"):
             opts.pop(k, None)
@@ -154,17 +174,18 @@ def _run_one(
     keep_labels: bool,
 ) -> Dict[str, Any]:
     """Segment one demonstration; plain data out (picklable, no extension objects)."""
-    from . import io
-
     start = time.perf_counter()
     if isinstance(demo, (str, os.PathLike)):
-        X = io.load(demo, **_options_for(demo, load_options))
-    else:
+        X = _load(demo, load_options)
+    elif not _is_channels(demo):
         X = as_matrix(demo, f"demonstration {name!r}")
+    else:
+        X = demo
     if preprocess is not None:
-        X = preprocess(X)
+        X = _preprocessed(X, preprocess)
     seg = segment(X, subtasks, metric=metric, mode=mode, method=method)
     seconds = time.perf_counter() - start
+    dims = sum(np.shape(a)[1] for a in X.values()) if _is_channels(X) else X.shape[1]
     rows = [
         (s.label, s.name, int(s.start), int(s.stop), float(s.score), float(c))
         for s, c in zip(seg.segments, seg.confidence)
@@ -172,7 +193,7 @@ def _run_one(
     return {
         "name": name,
         "samples": int(len(seg.labels)),
-        "dims": int(X.shape[1]),
+        "dims": int(dims),
         "names": list(seg.names),
         "rows": rows,
         "unlabelled": int(np.count_nonzero(seg.labels < 0)),
@@ -180,6 +201,15 @@ def _run_one(
         "labels": seg.labels if keep_labels else None,
         "error": None,
     }
+
+
+def _preprocessed(X: Any, preprocess: Callable[[np.ndarray], np.ndarray]) -> Any:
+    """``preprocess`` applied to an array, or to each channel of a demonstration."""
+    if not _is_channels(X):
+        return preprocess(X)
+    from .channels import Demonstration
+
+    return Demonstration({c: preprocess(a) for c, a in X.items()}, getattr(X, "time", None))
 
 
 def _failed(name: str, exc: BaseException) -> Dict[str, Any]:
@@ -461,6 +491,7 @@ def segment_many(
     preprocess: Optional[Callable[[np.ndarray], np.ndarray]] = None,
     on_error: str = "raise",
     keep_labels: bool = False,
+    channels: Optional[Sequence[str]] = None,
 ) -> BatchResult:
     """Segment many demonstrations with the same sub-tasks.
 
@@ -493,6 +524,12 @@ def segment_many(
         :attr:`BatchResult.errors` and the summary's ``error`` column.
     keep_labels : bool, default False
         Keep every demonstration's per-sample labels (:attr:`BatchResult.labels`).
+    channels : sequence of str, optional
+        Fetch recorder ``.h5`` files: read these channels of every demonstration and
+        sub-task file with :func:`pfcs.io.load_channels` (e.g. ``["position",
+        "gripper_log"]``, what ``pfcs segment`` uses by default for warp) and segment them
+        together, as :func:`pfcs.segment` does with channels; `preprocess` then applies to
+        each channel.
 
     Returns
     -------
@@ -506,6 +543,10 @@ def segment_many(
     if on_error not in ("raise", "record"):
         raise ValueError(f"on_error must be 'raise' or 'record', got {on_error!r}")
     load_options = dict(load_options or {})
+    if channels is not None:
+        from .io import _channel_list
+
+        load_options["channels"] = list(_channel_list(channels))  # unknown names fail before any file is read
     items = _demo_items(demos)
     subs = _subtask_dict(subtasks, load_options)
     names = tuple(subs)
