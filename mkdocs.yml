@@ -6,6 +6,7 @@ strict: true
 # the griffe extension used by the build is not a page
 exclude_docs: |
   griffe_sphinx_roles.py
+  mathjax_hook.py
   __pycache__/
 
 theme:
@@ -60,12 +61,16 @@ markdown_extensions:
   - pymdownx.arithmatex:
       generic: true
 
-# Math is typeset in the browser by MathJax (docs/js/mathjax-config.js configures it).
-# Nothing is fetched at build time; a reader's browser loads MathJax from the CDN below.
-# Without it (offline) the LaTeX source stays readable as \( ... \) / \[ ... \].
+# Math is typeset in the reader's browser by MathJax (docs/js/mathjax-config.js configures
+# it), from a copy inside the site: the hook copies MathJax 3's tex-svg.js (and its licence)
+# from the PyPI package django-static-mathjax into site/js/mathjax/ after the build, so the
+# equations render offline and nothing is fetched at build time or when a page is read.
 extra_javascript:
   - js/mathjax-config.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - js/mathjax/tex-svg.js
+
+hooks:
+  - docs/mathjax_hook.py
 
 plugins:
   - search

@@ -1,5 +1,6 @@
 // MathJax 3 configuration for pymdownx.arithmatex (generic mode): math is typeset in the
-// reader's browser; the site build itself fetches nothing.
+// reader's browser by the site's own copy of MathJax (js/mathjax/tex-svg.js, copied in by
+// docs/mathjax_hook.py), so it needs no network; the site build itself fetches nothing.
 window.MathJax = {
   tex: {
     inlineMath: [["\\(", "\\)"]],

@@ -48,7 +48,7 @@ from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ..segment import METRICS, MODES, segment
+from ..segment import ALL_METRICS, DEFAULT_METRIC, MODES, segment
 from ..datasets import LASA_DEMOS_PER_SHAPE, LASA_SHAPES, Word, connect_word, lasa_demos, make_word, retime_word
 
 __all__ = [
@@ -135,6 +135,19 @@ def make_words(
     return words
 
 
+def _segment(X: np.ndarray, Y: Dict[str, np.ndarray], metric: str, mode: str, method: str = "auto") -> Any:
+    """One word: the paper's metrics in ``mode``; ``"warp"`` is pfcs's default call
+    (``pfcs.segment(X, Y)``: warp, each shape at most once, the default features), which
+    takes no paper mode."""
+    if metric == "warp":
+        return segment(X, Y)
+    return segment(X, Y, metric=metric, mode=mode, method=method)
+
+
+def _metric_name(m: str) -> str:
+    return "WARP (pfcs default)" if m == DEFAULT_METRIC else m.upper()
+
+
 def _pct(v: float) -> str:
     return "n/a" if v is None or np.isnan(v) else f"{100.0 * v:.2f}"
 
@@ -206,7 +219,7 @@ class HandwritingResult:
         for p, m in self.keys():
             s = self.summary(p, m)
             body.append(
-                [p, m.upper()]
+                [p, _metric_name(m)]
                 + [_pct(v) for v in s["per_position"]]
                 + [_pct(s["mean"]), _pct(s["min"]), _pct(s["max"])]
             )
@@ -228,7 +241,9 @@ class HandwritingResult:
         }[self.templates]
         title = (
             f"LASA handwriting: {self.n_words} words of {self.shapes_per_word} shapes "
-            f"(seed {self.seed}), templates: {what}; mode {self.mode}; accuracy in %\n"
+            f"(seed {self.seed}), templates: {what}; mode {self.mode}"
+            + (" (warp: pfcs's default call, each shape at most once)" if DEFAULT_METRIC in self.metrics else "")
+            + "; accuracy in %\n"
             f"class j = mean accuracy of the j-th shape of a word; overall = mean over "
             f"words (min, max: worst and best word)"
         )
@@ -297,8 +312,11 @@ def run(
         Distinct shapes per word (the paper's "dog" has 3 letters).
     seed : int, default 0
         Seed of the one random generator that picks shapes and demonstrations.
-    metrics : sequence of {"ccs", "sse", "cos"}
-        Similarity metrics, one table row each (per preprocessing).
+    metrics : sequence of {"ccs", "sse", "cos", "warp"}
+        Similarity metrics, one table row each (per preprocessing). ``"warp"`` is pfcs's
+        default method, called as ``pfcs.segment(word, templates)`` (each shape at most
+        once, the default features; `mode` and `method` apply to the paper's metrics
+        only); ``pfcs demo`` shows it first.
     preprocess : sequence of str, default ("raw", "spline")
         ``"raw"`` as recorded; ``"spline"`` smooths the word and each template with
         :func:`pfcs.preprocess.spline` defaults (see the module docstring; needs SciPy).
@@ -328,7 +346,7 @@ def run(
         ``pip install "pfcs[handwriting]"``.
     """
     t0 = time.perf_counter()
-    metrics_t = _choices(metrics, METRICS, "metric")
+    metrics_t = _choices(metrics, ALL_METRICS, "metric")
     prep_t = _prep_names(preprocess)
     mode_v = _choices(mode, MODES, "mode")
     if len(mode_v) != 1:
@@ -352,7 +370,7 @@ def run(
             X = f(word.demo)
             Y = {k: f(v) for k, v in tmpl.items()}
             for m in metrics_t:
-                seg = segment(X, Y, metric=m, mode=mode_v[0], method=method)
+                seg = _segment(X, Y, m, mode_v[0], method)
                 rep = accuracy(seg.labels, truth, word.names)
                 overall[(p, m)][w] = rep.overall
                 per_pos[(p, m)][w] = [rep.per_class[c] for c in word.classes]
@@ -427,10 +445,10 @@ def figure(result: HandwritingResult, path: Any = None, *, word: int = 0, prepro
     fig = Figure(figsize=(4.6 * n, 5.4), layout="constrained")
     subs = fig.subfigures(1, n, squeeze=False)[0]
     for i, (sub, m) in enumerate(zip(subs, result.metrics)):
-        seg = segment(X, Y, metric=m, mode=result.mode)
+        seg = _segment(X, Y, m, result.mode)
         acc = result.overall[(prep, m)][word]
         plot.trajectory(
-            X, seg, Y, truth=truth, title=f"{m.upper()}: {100 * acc:.2f}%", fig=sub, unit="mm",
+            X, seg, Y, truth=truth, title=f"{_metric_name(m)}: {100 * acc:.2f}%", fig=sub, unit="mm",
             legend=i == n // 2,  # one legend: the colours are the same in every panel
         )
     fig.suptitle(
