@@ -140,3 +140,25 @@ def test_warp_default_is_what_bench_times():
     labels, seg, _ = bench.IMPLEMENTATIONS["pfcs-auto"]()(X, ys, "warp", None)
     assert seg.metric == "warp" and seg.mode == "subset"
     assert np.array_equal(labels, pfcs.segment(X, ys).labels)
+
+
+def test_bench_needs_only_numpy(tmp_path):
+    """`pip install pfcs && pfcs bench`: with SciPy and matplotlib unimportable (in the
+    workers too) the run still times, and writes the plot as SVG."""
+    import os
+    import subprocess
+    import sys
+
+    block = tmp_path / "block"
+    for name in ("scipy", "matplotlib"):
+        (block / name).mkdir(parents=True)
+        (block / name / "__init__.py").write_text(f"raise ImportError('{name} is not installed here')\n")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(block)] + [p for p in sys.path if p]))
+    out = tmp_path / "b"
+    cmd = [sys.executable, "-m", "pfcs", "bench", "--T", "2000,4000", "--t", "200", "--M", "2", "--repeats", "1",
+           "--methods", "warp,cos-gaps,numpy-cos-gaps", "--out", str(out)]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert sorted(f.name for f in out.iterdir()) == ["bench.json", "bench.md", "bench.svg"]
+    assert len(json.loads((out / "bench.json").read_text())["records"]) == 6
+    ET.fromstring((out / "bench.svg").read_text())
