@@ -683,6 +683,24 @@ class BenchResult:
                 out.append([m, _fmt_T(s["T"]), "skipped", "-", "-", "-", "-", s["reason"]])
         return out
 
+    def summary_table(self) -> str:
+        """One row per method: the median at each size, then at the largest size its
+        throughput and peak memory, and the slope (a Markdown table)."""
+        Ts = sorted({r["T"] for r in self.records})
+        if not Ts:
+            return ""
+        slopes = self.slopes()
+        rows = []
+        for m in self.methods:
+            by_T = {r["T"]: r for r in self.records if r["name"] == m}
+            if not by_T:
+                continue
+            top = by_T[max(by_T)]
+            rows.append([m] + [fmt_s(by_T[T]["median_s"]) if T in by_T else "-" for T in Ts]
+                        + [f"{_fmt_rate(top['T'] / top['median_s'])} (T={_fmt_T(top['T'])})", _fmt_mib(top.get("call_bytes")),
+                           "-" if math.isnan(slopes[m]) else f"{slopes[m]:.2f}"])
+        return markdown_table(["method"] + [f"T={_fmt_T(T)}" for T in Ts] + ["samples/s", "call MiB", "slope"], rows)
+
     def table(self) -> str:
         """The results as a Markdown table (one row per method and size)."""
         return markdown_table(["method", "T", "median", "samples/s", "call MiB", "peak RSS MiB", "repeats", "slope"],
@@ -695,13 +713,14 @@ class BenchResult:
                 if data["kind"] == "generate" else f"{data['demo']} ({m['sizes']['T']} samples x {m['sizes']['d']} dims, "
                                                    f"{m['sizes']['M']} sub-tasks)")
         threads = m["threads"] if m["threads"] else "all"
-        return (f"`{m['command']}` ({m['date']}, {m['wall_s']:.0f} s wall; {m['cpus']} CPUs, {threads} thread(s) per call; "
+        load = f", load average {m['loadavg_end'][0]:.1f} at the end" if m.get("loadavg_end") else ""
+        return (f"`{m['command']}` ({m['date']}, {m['wall_s']:.0f} s wall; {m['cpus']} CPUs{load}, {threads} thread(s) per call; "
                 f"pfcs {m['versions'].get('pfcs', '?')}, numpy {m['versions'].get('numpy', '?')}): {what}. Medians of "
                 f"{m['repeats']} repeats; samples/s = T / median; call MiB = growth of the peak resident set during "
                 "one call; slope = log-log fit of time against T.")
 
     def __str__(self) -> str:
-        return self.header() + "\n\n" + self.table()
+        return self.header() + "\n\n" + self.table() + "\n\nBy method (median per call; samples/s and memory at the largest size):\n\n" + self.summary_table()
 
     def to_dict(self) -> Dict[str, Any]:
         return {"meta": self.meta, "records": self.records, "skipped": self.skipped,
@@ -714,7 +733,7 @@ class BenchResult:
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / "bench.json", out / "bench.md"]
         paths[0].write_text(json.dumps(self.to_dict(), indent=1))
-        paths[1].write_text(f"# pfcs bench\n\n{self.header()}\n\n{self.table()}\n")
+        paths[1].write_text(f"# pfcs bench\n\n{self.header()}\n\n{self.summary_table()}\n\n## Every case\n\n{self.table()}\n")
         paths.append(plot(self, out / "bench.png"))
         return paths
 
