@@ -859,7 +859,7 @@ def run(
     inputs: Optional[Tuple[Any, Any]] = None,
     demo_name: str = "",
     memory: bool = True,
-    max_seconds: float = 60.0,
+    max_seconds: float = 30.0,
     command: str = "pfcs.bench.run()",
     progress: Optional[Callable[[str], None]] = None,
 ) -> BenchResult:
@@ -1025,8 +1025,8 @@ def add_parser(sub: Any) -> Any:
     b.add_argument("--repeats", type=int, default=None, help="timed repeats per case, the median is reported "
                    f"(default {FULL['repeats']}; --quick {QUICK['repeats']})")
     b.add_argument("--threads", type=int, default=1, help="rayon threads per call (default 1; 0: every core)")
-    b.add_argument("--max-seconds", type=float, default=60.0, metavar="S",
-                   help="skip a case whose predicted time per call exceeds S (default 60)")
+    b.add_argument("--max-seconds", type=float, default=30.0, metavar="S",
+                   help="skip a case whose predicted time per call exceeds S (default 30)")
     b.add_argument("--no-memory", action="store_true", help="do not measure peak memory (no warm-up call on a slice)")
     b.add_argument("--quick", action="store_true", help="sizes 1e4,1e5,1e6 and 3 repeats: one to two minutes on 2 cores")
     b.add_argument("--out", metavar="DIR", help="write bench.json, bench.md (the table) and bench.png (the plot) into DIR")
