@@ -102,7 +102,9 @@ def test_tiny_run_writes_json_table_and_plot(tmp_path, capsys):
     assert all(isinstance(v, float) and -1 < v < 3 for v in data["slopes"].values())
     assert data["meta"]["data"] == {"kind": "generate", "d": 3, "M": 3, "t": 200, "seed": 0}
     md = (out / "bench.md").read_text()
-    assert md.count("| warp ") == 3 and "| numpy-sse-fill " in md and "pfcs bench" in md
+    by_method, every_case = md.split("## Every case")
+    assert by_method.count("| warp ") == 1 and "| T=2000 " in by_method and "| T=8000 " in by_method
+    assert every_case.count("| warp ") == 3 and "| numpy-sse-fill " in every_case and "pfcs bench" in md
     png = (out / "bench.png").read_bytes()
     assert png.startswith(b"\x89PNG") and len(png) > 10_000
 
