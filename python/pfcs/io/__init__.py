@@ -52,25 +52,6 @@ from .table_setting import (
     load_table_setting,
 )
 
-__all__ = [
-    "load",
-    "save",
-    "load_fetch_h5",
-    "load_fetch_h5_time",
-    "fetch_h5_channels",
-    "FETCH_CHANNELS",
-    "load_channels",
-    "derived_channels",
-    "DERIVED_CHANNELS",
-    "CHANNEL_RESAMPLING",
-    "GRIPPER_CLOSED_THRESHOLD",
-    "GRIPPER_LOG_FLOOR",
-    "load_table_setting",
-    "find_table_setting_dir",
-    "TableSetting",
-    "GroundTruth",
-    "TABLE_SETTING_CLASSES",
-    "TABLE_SETTING_SUBTASKS",
-    "TABLE_SETTING_REPRESENTATIVES",
-    "TABLE_SETTING_GROUND_TRUTH",
-]
+from . import arrays, fetch, table_setting
+
+__all__ = [*arrays.__all__, *fetch.__all__, *table_setting.__all__]
