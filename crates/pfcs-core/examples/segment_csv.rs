@@ -245,6 +245,7 @@ fn run(args: &Args) -> Result<String, String> {
             mode,
             method: args.method,
             memory_limit: None,
+            ..Default::default()
         };
         Ok(seg
             .segment(demo.data.view(), &views)

@@ -8,6 +8,7 @@ use std::str::FromStr;
 use ndarray::{Array1, ArrayView2, Axis};
 use rayon::prelude::*;
 
+use crate::cancel::Cancel;
 use crate::correlate::in_pool;
 use crate::error::{Error, Result};
 use crate::score::{check_curves, chunk_len, CoveringMax};
@@ -302,8 +303,20 @@ fn merge_best_portable(z: &mut [i64], best: &mut [f64], s: &[f64], p: &[f64], la
 /// A column's best free row is found from its curve: among windows covering a free sample,
 /// the best one, and the first free sample it covers (`next_free`), ties to the earliest.
 pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
+    gaps_curves_polling(curves, demo_len, &Cancel::never())
+}
+
+/// [`gaps_curves`], stopping between placements once `cancel` is cancelled
+/// ([`crate::Error::Interrupted`]).
+pub(crate) fn gaps_curves_polling(
+    curves: &[&[f64]],
+    demo_len: usize,
+    cancel: &Cancel,
+) -> Result<Array1<i64>> {
     check_curves(curves, demo_len)?;
-    Ok(in_pool(|| gaps_labels(curves, demo_len, GAPS_CHUNK)))
+    let z = in_pool(|| gaps_labels(curves, demo_len, GAPS_CHUNK, cancel));
+    cancel.check()?;
+    Ok(z)
 }
 
 /// [`gaps_curves`] of checked curves, each cut into chunks of `chunk` offsets.
@@ -314,7 +327,7 @@ pub fn gaps_curves(curves: &[&[f64]], demo_len: usize) -> Result<Array1<i64>> {
 /// first free sample is still free keeps it: a chunk whose candidate's row was not taken
 /// keeps that candidate. So only the chunks whose row was taken are rescanned, as [`gaps`]
 /// rescans columns, at the cost of a chunk instead of a whole curve.
-fn gaps_labels(curves: &[&[f64]], demo_len: usize, chunk: usize) -> Array1<i64> {
+fn gaps_labels(curves: &[&[f64]], demo_len: usize, chunk: usize, cancel: &Cancel) -> Array1<i64> {
     let t = demo_len;
     let m = curves.len();
     let width: Vec<usize> = curves.iter().map(|c| t - c.len() + 1).collect();
@@ -335,6 +348,9 @@ fn gaps_labels(curves: &[&[f64]], demo_len: usize, chunk: usize) -> Array1<i64> 
     }
     let mut best: Vec<Option<(f64, usize)>> = chunks.iter().map(|c| first_best(c)).collect();
     while let Some((i, j)) = pick(&best) {
+        if cancel.is_cancelled() {
+            break; // the caller reports the interruption
+        }
         let k = place(&mut z, i, j, width[i]);
         // The placed samples and the labelled run before them now lead to the first free
         // sample after the placement; a free sample ends the run (its own entry, and every
@@ -621,7 +637,7 @@ mod tests {
             let lengths: Vec<usize> = curves.iter().map(|c| t - c.len() + 1).collect();
             let want = gaps(q.view(), &lengths).unwrap();
             assert_eq!(
-                gaps_labels(&views, t, chunk),
+                gaps_labels(&views, t, chunk, &Cancel::never()),
                 want,
                 "trial {trial}: t {t} chunk {chunk} lengths {lengths:?}"
             );

@@ -14,6 +14,7 @@ use ndarray::{ArrayView2, CowArray, Ix2};
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::metric::{unit_tangents, Correlated, Metric, Scan, Shift};
 use crate::rfft::RealFft;
@@ -89,9 +90,10 @@ pub(crate) fn curves(
     ys: &[ArrayView2<f64>],
     method: Method,
     scan: &Scan,
+    cancel: &Cancel,
 ) -> Vec<Vec<f64>> {
     in_pool(|| {
-        let c = Correlator::new(metric, x, ys, method, scan);
+        let c = Correlator::new(metric, x, ys, method, scan).polling(cancel);
         c.compute(0..c.longest())
     })
 }
@@ -115,6 +117,9 @@ pub(crate) struct Correlator<'a> {
     /// Curve length of each sub-task.
     lens: Vec<usize>,
     fft: Option<FftSetup>,
+    /// Polled every block (FFT) or every few outputs (direct); once cancelled, the rest of
+    /// the curves is left zero and the caller returns [`Error::Interrupted`].
+    cancel: Cancel,
 }
 
 /// What the FFT path shares between blocks.
@@ -155,7 +160,14 @@ impl<'a> Correlator<'a> {
             ys,
             lens,
             fft,
+            cancel: Cancel::never(),
         }
+    }
+
+    /// The correlator, stopping early once `cancel` is cancelled.
+    pub(crate) fn polling(mut self, cancel: &Cancel) -> Self {
+        self.cancel = cancel.clone();
+        self
     }
 
     /// The longest curve.
@@ -173,8 +185,8 @@ impl<'a> Correlator<'a> {
     /// multiple of [`Correlator::unit`]).
     pub(crate) fn compute(&self, range: std::ops::Range<usize>) -> Vec<Vec<f64>> {
         in_pool(|| match &self.fft {
-            Some(f) => f.compute(self.metric, self.x, &self.lens, range),
-            None => direct_curves(self.metric, self.x, self.ys, range),
+            Some(f) => f.compute(self.metric, self.x, &self.lens, range, &self.cancel),
+            None => direct_curves(self.metric, self.x, self.ys, range, &self.cancel),
         })
     }
 }
@@ -335,6 +347,7 @@ fn direct_curves(
     x: ArrayView2<f64>,
     ys: &[ArrayView2<f64>],
     range: std::ops::Range<usize>,
+    cancel: &Cancel,
 ) -> Vec<Vec<f64>> {
     let d = x.ncols();
     let t = x.nrows();
@@ -352,8 +365,12 @@ fn direct_curves(
             let len = t - y.nrows() + 1;
             let (lo, hi) = (range.start.min(len), range.end.min(len));
             let mut out = vec![0.0; hi - lo];
+            let every = Cancel::every(width);
             out.par_chunks_mut(4096).enumerate().for_each(|(c, chunk)| {
                 for (q, o) in chunk.iter_mut().enumerate() {
+                    if q % every == 0 && cancel.is_cancelled() {
+                        return; // the rest stays zero: the caller reports the interruption
+                    }
                     let n = (lo - rows.start + c * 4096 + q) * d;
                     *o = window_sum(metric, &u_flat, &v_flat[n..n + width]);
                 }
@@ -486,6 +503,7 @@ impl FftSetup {
         x: ArrayView2<f64>,
         lens: &[usize],
         range: std::ops::Range<usize>,
+        cancel: &Cancel,
     ) -> Vec<Vec<f64>> {
         let (n, d, step) = (self.kernel.n, self.kernel.d, self.step);
         let h = n / 2 + 1;
@@ -528,6 +546,9 @@ impl FftSetup {
             .enumerate()
             .filter(|(_, w)| !w.is_empty());
         kernel.for_each_with_scratch(blocks, |scr, (b, outputs)| {
+            if cancel.is_cancelled() {
+                return; // its pieces stay unwritten: the curves are dropped below
+            }
             let start = (first_block + b) * step;
             let len = n.min(v_len - start);
             metric.fill_columns(x, &self.shift, start, len, &mut scr.cols, n);
@@ -558,9 +579,16 @@ impl FftSetup {
                 self.subs[i].finish(scr, n, skip, out);
             }
         });
+        if cancel.is_cancelled() {
+            // Some blocks were skipped (a block that saw the flag set implies this load sees
+            // it too: the loop's join orders them). Nothing was written to fresh pages for
+            // them; the caller reports the interruption.
+            return vec![Vec::new(); curves.len()];
+        }
         for (curve, size) in curves.iter_mut().zip(sizes) {
             // SAFETY: the pieces above split every curve's first `size` values among the
-            // blocks, and `finish` writes every value of its piece.
+            // blocks, and `finish` writes every value of its piece (no block was skipped:
+            // the flag, checked above after every block ran, was not set).
             unsafe { curve.set_len(size) };
         }
         curves
@@ -953,7 +981,7 @@ mod tests {
         ys: &[ArrayView2<f64>],
         m: Method,
     ) -> Vec<Vec<f64>> {
-        super::curves(metric, x, ys, m, &Scan::of(x, ys))
+        super::curves(metric, x, ys, m, &Scan::of(x, ys), &Cancel::never())
     }
 
     #[test]

@@ -93,6 +93,8 @@ pub enum Error {
     },
     /// Arrays handed to a lower-level function (score matrix, assignment) disagree in size.
     ShapeMismatch(String),
+    /// The computation was stopped by its [`crate::Cancel`] token.
+    Interrupted,
 }
 
 /// The result type of this crate.
@@ -160,6 +162,7 @@ impl Error {
                 *limit as f64 / 2f64.powi(30)
             ),
             Error::ShapeMismatch(msg) => msg.clone(),
+            Error::Interrupted => "the computation was interrupted (cancelled)".into(),
         }
     }
 }

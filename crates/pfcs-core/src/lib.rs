@@ -56,6 +56,7 @@
 #![warn(missing_docs)]
 
 mod assign;
+mod cancel;
 mod correlate;
 mod error;
 mod features;
@@ -70,6 +71,7 @@ mod warp;
 mod warp_segmenter;
 
 pub use assign::{fill, fill_curves, gaps, gaps_curves, Mode, UNLABELLED};
+pub use cancel::Cancel;
 pub use correlate::{plan, Method, Plan};
 pub use error::{Error, Input, Result};
 pub use features::{changes, invariant, kind, Features, Kind, SAME_STATE};

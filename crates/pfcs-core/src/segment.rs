@@ -3,7 +3,8 @@
 use ndarray::{Array1, Array2, ArrayView1, ArrayView2};
 use rayon::prelude::*;
 
-use crate::assign::{fill_curves, fill_rows, gaps_curves, Mode, UNLABELLED};
+use crate::assign::{fill_curves, fill_rows, gaps_curves_polling, Mode, UNLABELLED};
+use crate::cancel::Cancel;
 use crate::correlate::{curves, in_pool, Correlator, Method};
 use crate::error::{Error, Input, Result};
 use crate::metric::{Metric, Scan, Stats};
@@ -14,7 +15,7 @@ const PIECE_ROWS: usize = 1 << 18;
 
 /// The choices of a segmentation: the metric and the assignment mode are the method's only
 /// ones; `method` picks how curves are computed and changes nothing but rounding.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct Segmenter {
     /// The similarity metric (default COS).
     pub metric: Metric,
@@ -26,6 +27,9 @@ pub struct Segmenter {
     /// this ([`Error::TooLarge`]); `None`: only what cannot be addressed. The Python package
     /// sets it to the machine's memory.
     pub memory_limit: Option<u128>,
+    /// Polled between blocks of work (FFT blocks, a few direct outputs, pieces of
+    /// [`Segmenter::labels`]): once cancelled the call returns [`Error::Interrupted`].
+    pub cancel: Cancel,
 }
 
 /// A run of equally labelled samples, `start..stop`.
@@ -96,10 +100,11 @@ impl Segmenter {
         // One hand-off to the pool for the whole call, not one per parallel loop.
         in_pool(|| {
             let curves = self.curves(demo, subtasks)?;
+            self.cancel.check()?;
             let views: Vec<&[f64]> = curves.iter().map(|c| c.as_slice().unwrap_or(&[])).collect();
             let labels = match self.mode {
                 Mode::Fill => fill_curves(&views, demo.nrows())?,
-                Mode::Gaps => gaps_curves(&views, demo.nrows())?,
+                Mode::Gaps => gaps_curves_polling(&views, demo.nrows(), &self.cancel)?,
             };
             Ok(Segmentation { labels, curves })
         })
@@ -122,7 +127,8 @@ impl Segmenter {
         check_shapes(self.metric, demo, subtasks)?;
         let scan = check_values(demo, subtasks)?;
         let t = demo.nrows();
-        let corr = Correlator::new(self.metric, demo, subtasks, self.method, &scan);
+        let corr = Correlator::new(self.metric, demo, subtasks, self.method, &scan)
+            .polling(&self.cancel);
         let widths: Vec<usize> = subtasks.iter().map(|y| y.nrows()).collect();
         let w_max = widths.iter().copied().max().unwrap_or(1);
         let bounded = scan.curves_bounded(w_max, demo.ncols());
@@ -135,6 +141,7 @@ impl Segmenter {
             let b = (a + rows).min(t);
             let n0 = (a + 1).saturating_sub(w_max) / unit * unit;
             let pieces = corr.compute(n0..b);
+            self.cancel.check()?;
             for (i, p) in pieces.iter().enumerate() {
                 if !bounded && !p.iter().fold(true, |ok, v| ok & v.is_finite()) {
                     return Err(Error::Overflow { subtask: i });
@@ -164,7 +171,8 @@ impl Segmenter {
             return Err(Error::TooLarge { bytes, limit });
         }
         let scan = check_values(demo, subtasks)?;
-        let out = curves(self.metric, demo, subtasks, self.method, &scan);
+        let out = curves(self.metric, demo, subtasks, self.method, &scan, &self.cancel);
+        self.cancel.check()?;
         let t_max = subtasks.iter().map(|y| y.nrows()).max().unwrap_or(1);
         let bounded = scan.curves_bounded(t_max, demo.ncols());
         out.into_iter()

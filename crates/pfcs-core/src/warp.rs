@@ -35,6 +35,7 @@
 
 use ndarray::{Array2, ArrayView2, Axis};
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Input, Result};
 use crate::segment::check_subtask_values;
 
@@ -140,6 +141,9 @@ pub struct Warper {
     /// Refuse ([`Error::WarpTooLarge`]) when the working arrays would need more bytes than
     /// this; `None`: only what cannot be addressed. Checked before the data is read.
     pub memory_limit: Option<u128>,
+    /// Polled every millisecond or so of work: once cancelled, [`Warper::segment`] stops
+    /// and returns [`Error::Interrupted`].
+    pub cancel: Cancel,
 }
 
 impl Default for Warper {
@@ -151,6 +155,7 @@ impl Default for Warper {
             exact_classes: MAX_ONCE_CLASSES,
             runner_up: true,
             memory_limit: None,
+            cancel: Cancel::never(),
         }
     }
 }
@@ -214,6 +219,37 @@ impl Warper {
         8 * ((samples + frames) * d + 3 * samples * states + 2 * frames * states.div_ceil(2).max(1))
     }
 
+    /// The cells (template frames times samples, after the stride) of the chain's forward
+    /// pass for a demonstration of `dims`: the unit of its time, about a nanosecond each.
+    /// The relaxation (many classes, no order) runs up to `2 x 40` such passes of the
+    /// repeat chain; this counts them all.
+    pub fn cells(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> u128 {
+        let s = if self.stride == 0 {
+            auto_stride(templates)
+        } else {
+            self.stride
+        }
+        .max(1) as u128;
+        let frames: u128 = templates
+            .iter()
+            .map(|y| (y.nrows() as u128).div_ceil(s))
+            .sum();
+        let n_classes = classes.iter().max().map_or(0, |c| c + 1);
+        let passes: u128 = match (&self.order, self.occurrence) {
+            (_, Occurrence::Repeat) | (Some(_), _) => 1,
+            (None, _) if n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES) => {
+                1u128 << n_classes.saturating_sub(1)
+            }
+            (None, _) => 2 * relax::ROUNDS as u128,
+        };
+        (dims.0 as u128).div_ceil(s) * frames * passes * (dims.1 as u128).max(1)
+    }
+
     /// [`Error::WarpTooLarge`] if [`Warper::working_bytes`] plus `extra` exceed the limit.
     pub(crate) fn check_memory(
         &self,
@@ -256,21 +292,25 @@ impl Warper {
         let ys: Vec<Array2<f64>> = templates.iter().map(|y| block_mean(*y, s)).collect();
         let yv: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
         let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
+        let cancel = &self.cancel;
         let found = match (&self.order, self.occurrence) {
-            (Some(order), occurrence) => {
-                Chain::ordered(occurrence, &yv, classes, order).run(x.view())
+            (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
+                .polling(cancel)
+                .run(x.view()),
+            (None, Occurrence::Repeat) => Chain::of(Occurrence::Repeat, &yv, classes, n_classes)
+                .polling(cancel)
+                .run(x.view()),
+            (None, occurrence) if exact => Chain::of(occurrence, &yv, classes, n_classes)
+                .polling(cancel)
+                .run(x.view()),
+            (None, occurrence) => {
+                relax::search(occurrence, x.view(), &yv, classes, n_classes, cancel)
             }
-            (None, Occurrence::Repeat) => {
-                Chain::of(Occurrence::Repeat, &yv, classes, n_classes).run(x.view())
-            }
-            (None, occurrence) if exact => {
-                Chain::of(occurrence, &yv, classes, n_classes).run(x.view())
-            }
-            (None, occurrence) => relax::search(occurrence, x.view(), &yv, classes, n_classes),
-        }
-        .ok_or_else(|| no_alignment(demo.nrows(), s))?;
+        };
+        cancel.check()?;
+        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s))?;
         let t = demo.nrows();
-        Ok(found
+        let segs: Vec<WarpSegment> = found
             .into_iter()
             .map(|(template, a, b, cost)| {
                 let others: Vec<_> = (0..yv.len())
@@ -278,7 +318,7 @@ impl Warper {
                     .map(|j| yv[j])
                     .collect();
                 let runner_up = if self.runner_up {
-                    best_single(x.slice(ndarray::s![a..b, ..]), &others)
+                    best_single(x.slice(ndarray::s![a..b, ..]), &others, cancel)
                 } else {
                     f64::NAN
                 };
@@ -291,7 +331,9 @@ impl Warper {
                     runner_up,
                 }
             })
-            .collect())
+            .collect();
+        cancel.check()?;
+        Ok(segs)
     }
 }
 
@@ -564,6 +606,9 @@ struct Chain {
     /// A row leaving state `from` is entered from the best chain ending in any state
     /// `<= from` (a running minimum over the states: a known order with skips).
     prefix: bool,
+    /// Polled between samples; once cancelled the passes stop early (their results are
+    /// then meaningless, and the caller returns [`Error::Interrupted`]).
+    cancel: Cancel,
 }
 
 impl Chain {
@@ -596,7 +641,14 @@ impl Chain {
             states,
             accept,
             prefix: false,
+            cancel: Cancel::never(),
         }
+    }
+
+    /// The chain, stopping early once `cancel` is cancelled.
+    fn polling(mut self, cancel: &Cancel) -> Self {
+        self.cancel = cancel.clone();
+        self
     }
 
     /// Any sequence of the templates allowed by `occurrence`.
@@ -683,15 +735,22 @@ impl Chain {
             })
     }
 
-    /// Per sample and state, the least end cost over the states `<= ` it.
-    fn running_min(&self, end_cost: &[f64]) -> Vec<f64> {
-        let mut pre = end_cost.to_vec();
-        for k in pre.chunks_mut(self.states) {
-            for q in 1..k.len() {
-                k[q] = k[q].min(k[q - 1]);
+    /// Per sample and state, the least end cost over the states `<= ` it (`None` once
+    /// cancelled).
+    fn running_min(&self, end_cost: &[f64]) -> Option<Vec<f64>> {
+        let mut pre = Vec::with_capacity(end_cost.len());
+        let every = Cancel::every(self.states);
+        for (i, k) in end_cost.chunks(self.states).enumerate() {
+            if i % every == 0 && self.cancel.is_cancelled() {
+                return None;
             }
+            let mut m = f64::INFINITY;
+            pre.extend(k.iter().map(|&e| {
+                m = m.min(e);
+                m
+            }));
         }
-        pre
+        Some(pre)
     }
 
     /// The cost of the best chain over `x` (`inf` if none reaches the end).
@@ -699,6 +758,9 @@ impl Chain {
         let x = x.as_standard_layout();
         let xs = x.as_slice().expect("standard layout");
         let (end_cost, _) = self.forward(xs, x.ncols());
+        if self.cancel.is_cancelled() {
+            return f64::INFINITY; // the pass stopped early; the caller reports it
+        }
         self.best_accept(&end_cost, x.nrows()).1
     }
 
@@ -731,12 +793,20 @@ impl Chain {
         let inf = f64::INFINITY;
         let (mut cost, mut next) = (vec![inf; cells], vec![inf; cells]);
         let mut dist = vec![0.0; self.frames.columns[0].len()];
-        let mut end_cost = vec![inf; t * states];
-        let mut end_row = vec![usize::MAX; t * states];
+        // Grown sample by sample (reserved, not filled, up front): their pages, up to
+        // gigabytes, are touched as the pass goes, between polls of `cancel`.
+        let mut end_cost = Vec::with_capacity(t * states);
+        let mut end_row = Vec::with_capacity(t * states);
         let mut alive = vec![false; self.rows.len()];
         // The running minimum of the previous sample's end costs (prefix chains only).
         let mut pre = vec![inf; if self.prefix { states } else { 0 }];
+        let every = Cancel::every(cells + dist.len());
         for k in 0..t {
+            if k % every == 0 && self.cancel.is_cancelled() {
+                break; // `end_cost` is short: callers check `cancel` before using it
+            }
+            end_cost.resize((k + 1) * states, inf);
+            end_row.resize((k + 1) * states, usize::MAX);
             self.frames.distances(&xs[k * d..(k + 1) * d], &mut dist);
             if self.prefix && k > 0 {
                 let prev = &end_cost[(k - 1) * states..k * states];
@@ -782,32 +852,43 @@ impl Chain {
         let xs = x.as_slice().expect("standard layout");
         let (t, d, states) = (x.nrows(), x.ncols(), self.states);
         let (end_cost, end_row) = self.forward(xs, d);
+        if self.cancel.is_cancelled() {
+            return None; // the pass stopped early: nothing to trace back
+        }
         let inf = f64::INFINITY;
         // What a row leaving state f is entered from: that state's end cost, or for prefix
         // chains the running minimum over the states <= f.
         let pre = if self.prefix {
-            self.running_min(&end_cost)
+            self.running_min(&end_cost)?
         } else {
             Vec::new()
         };
         let source = if self.prefix { &pre } else { &end_cost };
         // floor[a * states + f]: the least cost of a chain in state f ending before sample a
         // (0 for the empty chain): a lower bound of `before(a')` for every a' <= a.
-        let mut floor = vec![inf; (t + 1) * states];
+        let mut floor = Vec::with_capacity((t + 1) * states);
+        floor.resize(states, inf);
         floor[0] = 0.0;
         if self.prefix {
-            floor[..states].fill(0.0);
+            floor.fill(0.0);
         }
+        let every = Cancel::every(states);
         for a in 1..=t {
+            if a % every == 0 && self.cancel.is_cancelled() {
+                return None;
+            }
             for f in 0..states {
-                floor[a * states + f] =
-                    floor[(a - 1) * states + f].min(source[(a - 1) * states + f]);
+                let v = floor[(a - 1) * states + f].min(source[(a - 1) * states + f]);
+                floor.push(v);
             }
         }
         // Back-track from the best accepting state at the last sample.
         let mut segs = Vec::new();
         let (mut k, mut state) = (t, self.best_accept(&end_cost, t).0);
         while k > 0 {
+            if self.cancel.is_cancelled() {
+                return None;
+            }
             let e = (k - 1) * states + state;
             let r = end_row[e];
             if r == usize::MAX {
@@ -875,7 +956,11 @@ impl Chain {
         let (mut rev, mut nxt) = (vec![inf; len + 2], vec![inf; len + 2]);
         let mut dist = vec![0.0; len];
         let (mut best, mut start) = (inf, last);
+        let every = Cancel::every(3 * len);
         for a in (0..=last).rev() {
+            if (last - a) % every == every - 1 && self.cancel.is_cancelled() {
+                return start;
+            }
             self.frames
                 .distances_of(j, &xs[a * d..(a + 1) * d], &mut dist);
             if a == last {
@@ -902,11 +987,11 @@ impl Chain {
 }
 
 /// The least cost of warping one of `ys` onto all of `x`; `inf` if none fits.
-fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> f64 {
+fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>], cancel: &Cancel) -> f64 {
     if ys.is_empty() || x.nrows() == 0 {
         return f64::INFINITY;
     }
-    Chain::single(ys).cost(x)
+    Chain::single(ys).polling(cancel).cost(x)
 }
 
 #[cfg(test)]
@@ -990,7 +1075,7 @@ mod tests {
             .unwrap();
         for s in &segs {
             let y = if s.template == 0 { &a } else { &b };
-            let direct = best_single(demo.slice(ndarray::s![s.start..s.stop, ..]), &[y.view()]);
+            let direct = best_single(demo.slice(ndarray::s![s.start..s.stop, ..]), &[y.view()], &Cancel::never());
             assert!(
                 (direct - s.cost).abs() <= 1e-12 * direct.max(1.0),
                 "{direct} {}",
@@ -1233,7 +1318,7 @@ mod tests {
                     .segment(demo.view(), &views, &classes)
                     .unwrap();
                 assert!(one.len() == 1 && one[0].class == 2);
-                assert!(close(one[0].cost, best_single(demo.view(), &[views[2]])));
+                assert!(close(one[0].cost, best_single(demo.view(), &[views[2]], &Cancel::never())));
             }
         }
     }

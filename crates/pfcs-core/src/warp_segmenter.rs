@@ -14,7 +14,7 @@ use std::ops::Range;
 
 use ndarray::ArrayView2;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::features::{invariant, Features};
 use crate::warp::{auto_stride, Occurrence, WarpSegment, Warper, MAX_ONCE_CLASSES};
 
@@ -97,7 +97,7 @@ impl WarpSegmenter {
             && n_classes <= MAX_ONCE_CLASSES
             && !ys.is_empty()
         {
-            warper.order = self.voted_order(x, &ys, classes);
+            warper.order = self.voted_order(x, &ys, classes)?;
         }
         warper.segment(x, &ys, classes)
     }
@@ -116,7 +116,7 @@ impl WarpSegmenter {
         x: ArrayView2<f64>,
         ys: &[ArrayView2<f64>],
         classes: &[usize],
-    ) -> Option<Vec<usize>> {
+    ) -> Result<Option<Vec<usize>>> {
         let s0 = auto_stride(ys);
         let mut votes: Vec<(Vec<usize>, usize)> = Vec::new();
         let mut finest = None;
@@ -127,8 +127,10 @@ impl WarpSegmenter {
                 runner_up: false,
                 ..self.warper.clone()
             };
-            let Ok(segs) = w.segment(x, ys, classes) else {
-                continue; // too coarse for this demonstration: no vote
+            let segs = match w.segment(x, ys, classes) {
+                Ok(segs) => segs,
+                Err(Error::Interrupted) => return Err(Error::Interrupted),
+                Err(_) => continue, // too coarse for this demonstration: no vote
             };
             let key: Vec<usize> = segs.iter().map(|s| s.class).collect();
             let count = match votes.iter_mut().find(|(o, _)| *o == key) {
@@ -142,18 +144,20 @@ impl WarpSegmenter {
                 }
             };
             if count > VOTE_RESOLUTIONS.len() / 2 {
-                return Some(key); // a majority already
+                return Ok(Some(key)); // a majority already
             }
             finest = Some(key);
         }
-        let finest = finest?;
-        let best = votes.iter().map(|(_, n)| *n).max()?;
-        votes
+        let Some(finest) = finest else {
+            return Ok(None);
+        };
+        let best = votes.iter().map(|(_, n)| *n).max().unwrap_or(0);
+        Ok(votes
             .into_iter()
             .filter(|(_, n)| *n == best)
             .map(|(o, _)| o)
             .find(|o| *o == finest)
-            .or(Some(finest))
+            .or(Some(finest)))
     }
 }
 

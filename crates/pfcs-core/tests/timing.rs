@@ -76,6 +76,7 @@ fn time_method(
         mode,
         method,
         memory_limit: None,
+        ..Default::default()
     };
     let _ = seg.segment(x.view(), &views).unwrap();
     let mut times = Vec::new();
@@ -179,6 +180,7 @@ fn fingerprint() {
                         mode,
                         method,
                         memory_limit: None,
+                        ..Default::default()
                     };
                     let r = seg.segment(x.view(), &views).unwrap();
                     let mut h = std::collections::hash_map::DefaultHasher::new();

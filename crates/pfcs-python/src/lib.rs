@@ -3,10 +3,12 @@
 
 use ndarray::ArrayView2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::{PyMemoryError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 
-use pfcs_core::{Features, Method, Metric, Mode, Occurrence, Segmenter, WarpSegmenter, Warper};
+use pfcs_core::{
+    Cancel, Features, Method, Metric, Mode, Occurrence, Segmenter, WarpSegmenter, Warper,
+};
 
 /// jemalloc, configured to hand freed pages back to the kernel lazily (`MADV_FREE`, never
 /// forced): the kernel takes them when it needs memory, and until then the next call reuses
@@ -73,9 +75,88 @@ fn compute<R: Send>(small: bool, f: impl FnOnce() -> R + Send) -> R {
     })
 }
 
-/// Whether the cost model predicts this call to take less than [`SMALL_NS`] on one core
-/// (an input the core will refuse counts as small: it fails fast).
-fn is_small(segmenter: &Segmenter, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> bool {
+/// Above this predicted one-core time a call is interruptible with a one-thread pool too:
+/// it is handed to the shared pool (a wake-up, 0.1 ms) so that this thread can watch for
+/// Ctrl-C. Below it a call computes on the calling thread and Ctrl-C waits for it (at most
+/// a few tens of milliseconds, the cost model's error included).
+const LONG_NS: f64 = 3e7;
+
+/// How often the calling thread checks for signals (Ctrl-C) while the core computes.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// Runs `f` (the core's work) with the GIL released, interruptibly: `f` gets a fresh
+/// [`Cancel`] token, which the core polls every millisecond or so.
+///
+/// A call predicted to take less than [`SMALL_NS`] runs as [`compute`] runs it (no watch:
+/// it is over before a signal could be acted on). Any other call is computed on the shared
+/// pool while this thread waits on the result and, every [`SIGNAL_POLL`], takes the GIL
+/// back for `PyErr_CheckSignals` (which runs Python's signal handlers on the main thread;
+/// elsewhere it does nothing). When a handler raises (Ctrl-C: `KeyboardInterrupt`) the
+/// token is cancelled, the core returns within its polling granularity and frees what it
+/// holds, and the handler's exception is returned. Other threads are not affected.
+fn run<R: Send>(
+    py: Python<'_>,
+    predicted_ns: f64,
+    f: impl FnOnce(Cancel) -> pfcs_core::Result<R> + Send,
+) -> Result<pfcs_core::Result<R>, PyErr> {
+    let cancel = Cancel::new();
+    let small = predicted_ns < SMALL_NS;
+    let shared = shared_pool().filter(|p| p.current_num_threads() > 1 || predicted_ns >= LONG_NS);
+    let pool = match shared {
+        Some(pool) if !small => pool,
+        _ => return Ok(py.detach(|| compute(small, || f(cancel)))),
+    };
+    let mut out = None;
+    let mut raised: Option<PyErr> = None;
+    py.detach(|| {
+        let done = (std::sync::Mutex::new(false), std::sync::Condvar::new());
+        let token = cancel.clone();
+        let (out, raised, done) = (&mut out, &mut raised, &done);
+        pool.in_place_scope(|scope| {
+            scope.spawn(move |_| {
+                /// Wakes the waiting thread even if the work panics (rayon then re-raises
+                /// the panic on it, and pyo3 turns it into an exception).
+                struct Finished<'a>(&'a (std::sync::Mutex<bool>, std::sync::Condvar));
+                impl Drop for Finished<'_> {
+                    fn drop(&mut self) {
+                        let (lock, wake) = self.0;
+                        *lock.lock().unwrap_or_else(|e| e.into_inner()) = true;
+                        wake.notify_all();
+                    }
+                }
+                let _finished = Finished(done);
+                *out = Some(f(token));
+            });
+            let (lock, wake) = done;
+            let mut finished = lock.lock().unwrap_or_else(|e| e.into_inner());
+            while !*finished {
+                let (guard, waited) = wake
+                    .wait_timeout(finished, SIGNAL_POLL)
+                    .unwrap_or_else(|e| e.into_inner());
+                finished = guard;
+                if *finished || !waited.timed_out() || raised.is_some() {
+                    continue;
+                }
+                drop(finished); // the worker may finish while this thread holds the GIL
+                if let Err(e) = Python::attach(|py| py.check_signals()) {
+                    *raised = Some(e);
+                    cancel.cancel();
+                }
+                finished = lock.lock().unwrap_or_else(|e| e.into_inner());
+            }
+        });
+    });
+    match (raised, out) {
+        (Some(e), _) => Err(e),
+        (None, Some(r)) => Ok(r),
+        // Unreachable: the scope ran the job (a panic would have been re-raised above).
+        (None, None) => Ok(Err(pfcs_core::Error::Interrupted)),
+    }
+}
+
+/// The cost model's one-core time of this call in nanoseconds (0 for an input the core
+/// will refuse: it fails fast).
+fn predicted_ns(segmenter: &Segmenter, demo: ArrayView2<f64>, subtasks: &[ArrayView2<f64>]) -> f64 {
     let lens: Vec<usize> = subtasks.iter().map(|y| y.nrows()).collect();
     let (t, d, metric, method) = (
         demo.nrows(),
@@ -83,14 +164,28 @@ fn is_small(segmenter: &Segmenter, demo: ArrayView2<f64>, subtasks: &[ArrayView2
         segmenter.metric,
         segmenter.method,
     );
-    pfcs_core::plan(metric, t, &lens, d, method).map_or(true, |p| {
-        let ns = if p.method == Method::Fft {
+    pfcs_core::plan(metric, t, &lens, d, method).map_or(0.0, |p| {
+        if p.method == Method::Fft {
             p.fft_ns
         } else {
             p.direct_ns
-        };
-        ns < SMALL_NS
+        }
     })
+}
+
+/// The warp's predicted one-core time in nanoseconds: a nanosecond per cell of each pass,
+/// the vote's coarser passes and the confidences (a repeat pass) on top.
+fn warp_ns(segmenter: &WarpSegmenter, demo: ArrayView2<f64>, templates: &[ArrayView2<f64>], classes: &[usize]) -> f64 {
+    let w = &segmenter.warper;
+    let cells = w.cells(demo.dim(), templates, classes) as f64;
+    let repeat = Warper {
+        occurrence: Occurrence::Repeat,
+        order: None,
+        ..w.clone()
+    }
+    .cells(demo.dim(), templates, classes) as f64;
+    let vote = if segmenter.vote && w.order.is_none() { 0.6 } else { 0.0 };
+    cells * (1.0 + vote) + if w.runner_up { repeat } else { 0.0 }
 }
 
 /// A pfcs-core error as a `ValueError` (`MemoryError` for a result too large), naming
@@ -101,6 +196,7 @@ fn py_error(e: pfcs_core::Error, name: &dyn Fn(usize) -> String) -> PyErr {
         pfcs_core::Error::TooLarge { .. } | pfcs_core::Error::WarpTooLarge { .. } => {
             PyMemoryError::new_err(msg)
         }
+        pfcs_core::Error::Interrupted => PyKeyboardInterrupt::new_err(msg),
         _ => PyValueError::new_err(msg),
     }
 }
@@ -125,6 +221,7 @@ fn segmenter(
         mode: parse(mode)?,
         method: parse(method)?,
         memory_limit,
+        cancel: Cancel::never(),
     })
 }
 
@@ -153,9 +250,11 @@ fn similarity<'py>(
         ..Default::default()
     };
     let (x, y) = (demo.as_array(), subtask.as_array());
-    let mut curves = py
-        .detach(|| compute(is_small(&segmenter, x, &[y]), || segmenter.curves(x, &[y])))
-        .map_err(|e| py_error(e, &|_| "the sub-task".into()))?;
+    let ns = predicted_ns(&segmenter, x, &[y]);
+    let mut curves = run(py, ns, |cancel| {
+        Segmenter { cancel, ..segmenter }.curves(x, &[y])
+    })?
+    .map_err(|e| py_error(e, &|_| "the sub-task".into()))?;
     Ok(curves.pop().unwrap_or_default().into_pyarray(py))
 }
 
@@ -184,15 +283,13 @@ fn segment<'py>(
     let segmenter = segmenter(metric, mode, method, memory_limit)?;
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
-    let (seg, runs) = py
-        .detach(|| {
-            compute(is_small(&segmenter, x, &ys), || {
-                let seg = segmenter.segment(x, &ys)?;
-                let runs = seg.segments();
-                Ok((seg, runs))
-            })
-        })
-        .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
+    let ns = predicted_ns(&segmenter, x, &ys);
+    let (seg, runs) = run(py, ns, |cancel| {
+        let seg = Segmenter { cancel, ..segmenter }.segment(x, &ys)?;
+        let runs = seg.segments();
+        Ok((seg, runs))
+    })?
+    .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     let runs = runs
         .into_iter()
         .map(|s| {
@@ -225,8 +322,8 @@ fn labels<'py>(
     let segmenter = segmenter(metric, mode, method, None)?;
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
-    let z = py
-        .detach(|| compute(is_small(&segmenter, x, &ys), || segmenter.labels(x, &ys)))
+    let ns = predicted_ns(&segmenter, x, &ys);
+    let z = run(py, ns, |cancel| Segmenter { cancel, ..segmenter }.labels(x, &ys))?
         .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     Ok(z.into_pyarray(py))
 }
@@ -269,6 +366,7 @@ fn warp<'py>(
         exact_classes: exact_classes.unwrap_or(pfcs_core::MAX_ONCE_CLASSES),
         runner_up,
         memory_limit,
+        cancel: Cancel::never(),
     };
     let segmenter = WarpSegmenter {
         warper,
@@ -282,9 +380,13 @@ fn warp<'py>(
     };
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
-    let segs = py
-        .detach(|| compute(false, || segmenter.segment(x, &ys, &classes)))
-        .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
+    let ns = warp_ns(&segmenter, x, &ys, &classes);
+    let segs = run(py, ns, |cancel| {
+        let mut segmenter = segmenter;
+        segmenter.warper.cancel = cancel;
+        segmenter.segment(x, &ys, &classes)
+    })?
+    .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     Ok(segs
         .into_iter()
         .map(|s| (s.class, s.template, s.start, s.stop, s.cost, s.confidence()))

@@ -33,6 +33,7 @@
 use ndarray::ArrayView2;
 
 use super::{Chain, Occurrence, Segments};
+use crate::cancel::Cancel;
 
 /// Most rounds of pricing and repair.
 pub(super) const ROUNDS: usize = 40;
@@ -48,13 +49,17 @@ pub(super) fn search(
     ys: &[ArrayView2<f64>],
     classes: &[usize],
     n_classes: usize,
+    cancel: &Cancel,
 ) -> Option<Segments> {
     let subset = occurrence == Occurrence::Subset;
     let mut price = vec![0.0; n_classes];
     let mut best: Option<(f64, Segments)> = None;
     let (mut bound, mut theta, mut stall) = (f64::NEG_INFINITY, 1.0, 0);
     for _ in 0..ROUNDS {
-        let Some(relaxed) = Chain::priced(ys, classes, &price).run(x) else {
+        if cancel.is_cancelled() {
+            return None;
+        }
+        let Some(relaxed) = Chain::priced(ys, classes, &price).polling(cancel).run(x) else {
             break; // not even a free chain fits: neither does a constrained one
         };
         let mut count = vec![0usize; n_classes];
@@ -80,8 +85,10 @@ pub(super) fn search(
         let candidate = if feasible {
             Some(relaxed.clone())
         } else {
-            let order = order_of(x, ys, classes, n_classes, &relaxed);
-            Chain::ordered(occurrence, ys, classes, &order).run(x)
+            let order = order_of(x, ys, classes, n_classes, &relaxed, cancel);
+            Chain::ordered(occurrence, ys, classes, &order)
+                .polling(cancel)
+                .run(x)
         };
         if let Some(c) = candidate {
             let u = chain_cost(&c);
@@ -130,7 +137,7 @@ pub(super) fn search(
     }
     if occurrence == Occurrence::Once {
         if let Some((u, segs)) = best.take() {
-            best = Some(swap_search(x, ys, classes, u, segs, bound));
+            best = Some(swap_search(x, ys, classes, u, segs, bound, cancel));
         }
     }
     best.map(|(_, s)| s)
@@ -146,12 +153,13 @@ fn swap_search(
     mut upper: f64,
     mut segs: Segments,
     bound: f64,
+    cancel: &Cancel,
 ) -> (f64, Segments) {
     let mut order: Vec<usize> = segs.iter().map(|s| classes[s.0]).collect();
     let optimal = |u: f64| u - bound <= 1e-9 * u.abs();
     let mut passes = SWAP_PASSES * order.len();
     let mut improved = true;
-    while improved && passes > 0 && !optimal(upper) {
+    while improved && passes > 0 && !optimal(upper) && !cancel.is_cancelled() {
         improved = false;
         for i in 0..order.len().saturating_sub(1) {
             if passes == 0 || optimal(upper) {
@@ -159,7 +167,8 @@ fn swap_search(
             }
             passes -= 1;
             order.swap(i, i + 1);
-            match Chain::ordered(Occurrence::Once, ys, classes, &order).run(x) {
+            let chain = Chain::ordered(Occurrence::Once, ys, classes, &order).polling(cancel);
+            match chain.run(x) {
                 Some(c) if chain_cost(&c) < upper * (1.0 - 1e-12) => {
                     (upper, segs, improved) = (chain_cost(&c), c, true);
                 }
@@ -183,6 +192,7 @@ fn order_of(
     classes: &[usize],
     n_classes: usize,
     relaxed: &Segments,
+    cancel: &Cancel,
 ) -> Vec<usize> {
     // (position key, tie-break, class)
     let mut keys: Vec<(f64, f64, usize)> = Vec::with_capacity(n_classes);
@@ -202,7 +212,7 @@ fn order_of(
             .filter(|&j| classes[j] == c)
             .map(|j| ys[j])
             .collect();
-        let chain = Chain::single(&mine);
+        let chain = Chain::single(&mine).polling(cancel);
         let (mut at, mut extra) = (0, f64::INFINITY);
         for (i, &(_, a, b, cost)) in relaxed.iter().enumerate() {
             let e = chain.cost(x.slice(ndarray::s![a..b, ..])) - cost;

@@ -1,0 +1,139 @@
+//! Scale: the same labels for data multiplied by any power of two.
+//!
+//! Multiplying every input by `2^k` changes no comparison the methods make, as long as no
+//! number they form leaves float64's normal range: power-of-two scaling is exact, so every
+//! sum, product and square is the unscaled one times a power of two, bit for bit. What goes
+//! wrong at the edges is only the range: at `2^-1000` squares and products underflow
+//! (subnormal or zero: ties where there were none, silently), at `2^900` they overflow.
+//!
+//! So the computation runs on data brought to a fixed scale, and only what is returned in
+//! the input's units is scaled back:
+//!
+//! - **The paper's SSE and CCS** compute on the input as given when its largest `|value|`
+//!   is within `2^±WINDOW` (every realistic recording: no copy, the numbers are
+//!   the ones they always were) and otherwise on a copy scaled by the power of two that
+//!   brings that value into `[1, 2)`; the curves (`2^2k` times a canonical one) are scaled
+//!   back exactly, and a curve that cannot be represented at the input's scale is an
+//!   error ([`crate::Error::Overflow`], [`crate::Error::Underflow`]), never a rounded one.
+//!   Labels alone ([`crate::Segmenter::labels`]) never need scaling back. COS compares
+//!   unit tangents, which are scale-free already (each normalised with its own power of
+//!   two), so it needs nothing.
+//! - **The warp** always computes at the fixed scale: its copies (block means, features)
+//!   are made anyway, so the scaling is one multiplication per value there; the costs are
+//!   scaled back exactly ([`crate::Error::WarpCostRange`] where they cannot be).
+//!
+//! Within the window the two ways give the same bits: the results differ only where an
+//! intermediate leaves the normal range, which within `2^±WINDOW` takes values more than
+//! `2^380` times smaller than the largest one.
+
+use ndarray::{Array2, ArrayView2};
+
+/// Inputs whose largest `|value|` lies in `[2^-WINDOW, 2^WINDOW)` are used as given by
+/// the paper's SSE and CCS; others are scaled first.
+pub(crate) const WINDOW: i32 = 128;
+
+/// `⌊log2 v⌋` of a finite `v > 0` (subnormals included), exactly, from the bits; 0 for
+/// zero and for values that are not finite.
+pub(crate) fn exponent(v: f64) -> i32 {
+    let v = v.abs();
+    if v == 0.0 || !v.is_finite() {
+        return 0;
+    }
+    let bits = v.to_bits();
+    let e = (bits >> 52) as i32;
+    if e == 0 {
+        // subnormal: m · 2^-1074, whose exponent is that of the mantissa's leading bit
+        let m = bits & ((1u64 << 52) - 1);
+        (63 - m.leading_zeros() as i32) - 1074
+    } else {
+        e - 1023
+    }
+}
+
+/// The power of two `2^k` for `k` in float64's normal range (`-1022 ..= 1023`).
+#[inline]
+pub(crate) fn pow2(k: i32) -> f64 {
+    debug_assert!((-1022..=1023).contains(&k));
+    f64::from_bits(((k + 1023) as u64) << 52)
+}
+
+/// The shift `k` that the paper's SSE and CCS apply (`x · 2^k`): 0 within the window,
+/// else the one that brings `largest` into `[1, 2)`.
+pub(crate) fn paper_shift(largest: f64) -> i32 {
+    let e = exponent(largest);
+    if largest == 0.0 || !largest.is_finite() || (-WINDOW..WINDOW).contains(&e) {
+        0
+    } else {
+        -e
+    }
+}
+
+/// `v · 2^k`, rounded once (two exact steps where `2^k` alone is out of range).
+pub(crate) fn ldexp(v: f64, k: i32) -> f64 {
+    let mut v = v;
+    let mut k = k;
+    while k != 0 {
+        let step = k.clamp(-1000, 1000);
+        v *= pow2(step);
+        k -= step;
+    }
+    v
+}
+
+/// `v · 2^k` when that is exactly representable (a normal number, or zero for zero),
+/// else `None`.
+pub(crate) fn ldexp_exact(v: f64, k: i32) -> Option<f64> {
+    let r = ldexp(v, k);
+    let exact = r.is_finite() && (r == 0.0) == (v == 0.0) && (r == 0.0 || r.abs() >= f64::MIN_POSITIVE);
+    exact.then_some(r)
+}
+
+/// A row-major copy of `a` times `2^k` (exact for the finite values this is used on:
+/// `k` brings the largest into `[1, 2)`, so nothing overflows, and subnormals scaled up
+/// are exact).
+pub(crate) fn scaled(a: ArrayView2<f64>, k: i32) -> Array2<f64> {
+    if k == 0 {
+        return a.to_owned();
+    }
+    let f = (-1022..=1023).contains(&k).then(|| pow2(k));
+    a.map(|&v| match f {
+        Some(f) => v * f,
+        None => ldexp(v, k),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exponents_are_exact_for_every_kind_of_number() {
+        for k in -1074..=1023 {
+            let v = ldexp(1.0, k);
+            assert_eq!(exponent(v), k, "2^{k}");
+            assert_eq!(exponent(-v * 1.5), k, "1.5 * 2^{k}");
+        }
+        assert_eq!(exponent(f64::MAX), 1023);
+        assert_eq!(exponent(f64::MIN_POSITIVE), -1022);
+        assert_eq!(exponent(5e-324), -1074);
+        assert_eq!(exponent(0.0), 0);
+        assert_eq!(exponent(f64::NAN), 0);
+    }
+
+    #[test]
+    fn scaling_back_is_exact_or_refused() {
+        assert_eq!(ldexp_exact(3.0, 2000 - 1990), Some(3072.0));
+        assert_eq!(ldexp_exact(1.5, 1023), None); // overflow
+        assert_eq!(ldexp_exact(1.0, 1023), Some(pow2(1023)));
+        assert_eq!(ldexp_exact(1.0, -1022), Some(f64::MIN_POSITIVE));
+        assert_eq!(ldexp_exact(1.0, -1023), None); // subnormal: fewer bits
+        assert_eq!(ldexp_exact(0.0, -5000), Some(0.0));
+        assert_eq!(ldexp_exact(-2.0, -1800 + 900), Some(-ldexp(1.0, -899)));
+        assert_eq!(ldexp(ldexp(1.25, 1800), -1800), 1.25);
+        assert_eq!(paper_shift(1.0), 0);
+        assert_eq!(paper_shift(ldexp(1.0, 127)), 0);
+        assert_eq!(paper_shift(ldexp(1.0, 128)), -128);
+        assert_eq!(paper_shift(ldexp(1.5, -1000)), 1000);
+        assert_eq!(paper_shift(0.0), 0);
+    }
+}
