@@ -40,6 +40,7 @@ def labels(
     metric: str,
     mode: str,
     method: str,
+    memory_limit: Optional[int] = None,
 ) -> npt.NDArray[np.int64]: ...
 def warp(
     demo: npt.NDArray[np.float64],
@@ -55,4 +56,5 @@ def warp(
     channels: Optional[list[tuple[int, int]]] = None,
     vote: bool = False,
     memory_limit: Optional[int] = None,
+    costs: bool = True,
 ) -> list[tuple[int, int, int, int, float, float]]: ...

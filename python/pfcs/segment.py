@@ -320,6 +320,13 @@ def segment(
     >>> [(s.name, s.start, s.stop) for s in seg.segments]  # the paper's rigid window
     [('right', 0, 50), (None, 50, 80), ('up', 80, 130)]
     """
+    return _segment(demo, subtasks, metric, mode, method, stride, order, features)
+
+
+def _segment(demo, subtasks, metric, mode, method, stride=None, order=None, features=None, costs=True) -> Segmentation:
+    """:func:`segment`; ``costs=False`` (the labels alone): ``metric="warp"`` skips the
+    confidences and leaves the costs as computed (on the data scaled to [1, 2), so none can
+    be out of float64's range; the segments are the same)."""
     metric, mode = _metric_and_mode(metric, mode)
     method = _choice(method, METHODS, "method")
     if metric != "warp" and features is not None:
@@ -336,7 +343,7 @@ def segment(
     names, ys, owner, named = _subtask_arrays(subtasks)
     messages = _template_names(names, owner, named)
     if metric == "warp":
-        return _warp(x, ys, owner, names, messages, mode, method, stride, order, features, channels)
+        return _warp(x, ys, owner, names, messages, mode, method, stride, order, features, channels, costs)
     if stride is not None:
         raise ValueError("stride applies to metric='warp' only")
     if order is not None:
@@ -415,7 +422,7 @@ def _order_indices(order, names: tuple[str, ...], mode: str) -> list[int]:
     return out
 
 
-def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, features="auto", channels=None) -> Segmentation:
+def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, features="auto", channels=None, costs=True) -> Segmentation:
     """The core's ``WarpSegmenter``: the default features per channel, and with the order not
     given (up to 12 sub-tasks, not 'repeat') the majority order of three resolutions."""
     if stride is None:
@@ -425,8 +432,9 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, featu
     if isinstance(order, str) and order != "exact":
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
     classes = None if order in (None, "exact") else _order_indices(order, names, mode)
-    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes,
-                      features=features, channels=channels, vote=order is None, memory_limit=_physical_memory())
+    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes, runner_up=costs,
+                      features=features, channels=channels, vote=order is None, memory_limit=_physical_memory(),
+                      costs=costs)
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
     for cls, _tpl, start, stop, cost, conf in rows:
@@ -460,6 +468,10 @@ def labels(
     metric: Optional[str] = None,
     mode: Optional[str] = None,
     method: str = "auto",
+    *,
+    stride: Optional[int] = None,
+    order: Optional[Sequence[str]] = None,
+    features: Optional[str] = None,
 ) -> np.ndarray:
     """Only the labels of :func:`segment`, for recordings too long to keep curves and scores.
 
@@ -467,7 +479,12 @@ def labels(
     dropped, so memory beyond the input is about ``8 T`` bytes plus a fixed amount per
     sub-task; the labels are exactly those of :func:`segment`. ``mode="gaps"`` needs every
     curve at once (a sub-task may be placed anywhere) and costs what :func:`segment` costs;
-    ``metric="warp"`` keeps no curves anyway and is :func:`segment`'s labels.
+    ``metric="warp"`` keeps no curves anyway and is :func:`segment`'s labels (``stride``,
+    ``order`` and ``features`` as there), without the confidences.
+
+    The labels do not depend on the scale: the inputs times any power of two give the same
+    labels, also where :func:`segment` refuses because a curve or cost it returns would not
+    be representable in float64 at that scale.
 
     Examples
     --------
@@ -480,11 +497,11 @@ def labels(
     """
     metric, mode = _metric_and_mode(metric, mode)
     if metric == "warp" or _channels_input(demo):
-        return segment(demo, subtasks, metric, mode, method).labels
+        return _segment(demo, subtasks, metric, mode, method, stride, order, features, costs=False).labels
     method = _choice(method, METHODS, "method")
     x = as_matrix(demo, "the demonstration")
     names, ys, owner, named = _subtask_arrays(subtasks)
-    z = _pfcs.labels(x, ys, _template_names(names, owner, named), metric, mode, method)
+    z = _pfcs.labels(x, ys, _template_names(names, owner, named), metric, mode, method, _physical_memory())
     if owner != list(range(len(ys))):
         of = np.asarray(owner, dtype=np.int64)
         z = np.where(z >= 0, of[np.maximum(z, 0)], -1)

@@ -28,7 +28,11 @@ fn main() {
             x[[k, c]] = x[[k - 1, c]] + ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
         }
     }
-    let (len, gap) = if what == "warp" { (60, 70) } else { (4000, t / 6) };
+    let (len, gap) = if what == "warp" {
+        (60, 70)
+    } else {
+        (4000, t / 6)
+    };
     let subs: Vec<Array2<f64>> = (0..5)
         .map(|i| {
             let a = 1000 + gap * i;
@@ -52,8 +56,16 @@ fn main() {
                     }
                     _ => {
                         let seg = Segmenter {
-                            metric: if what == "sse" { Metric::Sse } else { Metric::Cos },
-                            mode: if what == "cos" { Mode::Gaps } else { Mode::Fill },
+                            metric: if what == "sse" {
+                                Metric::Sse
+                            } else {
+                                Metric::Cos
+                            },
+                            mode: if what == "cos" {
+                                Mode::Gaps
+                            } else {
+                                Mode::Fill
+                            },
                             cancel: token,
                             ..Default::default()
                         };

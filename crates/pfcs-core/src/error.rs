@@ -62,10 +62,27 @@ pub enum Error {
         value: f64,
     },
     /// The similarity overflowed (values so large that their squares or products are not
-    /// representable in `f64`).
+    /// representable in `f64`). The labels do not depend on the scale:
+    /// [`crate::Segmenter::labels`] computes them.
     Overflow {
         /// The sub-task whose curve overflowed.
         subtask: usize,
+    },
+    /// The similarity underflowed: values so small that their squares or products fall
+    /// below `f64`'s normal range (`2.2e-308`), where they would lose precision or become
+    /// 0. The labels do not depend on the scale: [`crate::Segmenter::labels`] computes them.
+    Underflow {
+        /// The sub-task whose curve underflowed.
+        subtask: usize,
+    },
+    /// A warping cost (a sum of squared distances at the input's scale) is not
+    /// representable in `f64`. The chain does not depend on the scale:
+    /// [`crate::Warper::segment_unscaled`] returns it with the costs as computed.
+    WarpCostRange {
+        /// Above `f64::MAX` (else below the normal range).
+        too_large: bool,
+        /// Its binary exponent, about `log2` of the cost.
+        exponent: i32,
     },
     /// A metric, mode or method name that does not exist.
     UnknownName {
@@ -139,8 +156,22 @@ impl Error {
             ),
             Error::Overflow { subtask } => format!(
                 "the similarity with {} overflowed f64 (values too large to square or multiply); \
-                 rescale the data, e.g. to metres",
+                 rescale the data, e.g. to metres, or ask for the labels alone (pfcs.labels), \
+                 which do not depend on the scale",
                 name(*subtask)
+            ),
+            Error::Underflow { subtask } => format!(
+                "the similarity with {} underflowed f64 (values so small that their squares or \
+                 products fall below 2.2e-308 and lose precision); rescale the data, e.g. to \
+                 millimetres, or ask for the labels alone (pfcs.labels), which do not depend on \
+                 the scale",
+                name(*subtask)
+            ),
+            Error::WarpCostRange { too_large, exponent } => format!(
+                "a warping cost (a sum of squared distances, about 2^{exponent}) {} f64 at the \
+                 input's scale; the segments do not depend on the scale: rescale the data, or \
+                 ask for the labels alone (pfcs.labels)",
+                if *too_large { "overflows" } else { "underflows" }
             ),
             Error::UnknownName { kind, given, valid } => format!(
                 "unknown {kind} '{given}'; valid values are: {}",

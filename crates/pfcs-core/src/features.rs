@@ -22,6 +22,7 @@ use std::ops::Range;
 use ndarray::{s, Array2, ArrayView2};
 
 use crate::error::{Error, Result};
+use crate::scale::{largest_abs, scaled, Scaler};
 
 /// A channel keeps its level when its templates start and end in one state to this
 /// fraction of its extent within a template.
@@ -177,22 +178,24 @@ fn first_change(v: f64) -> f64 {
     }
 }
 
-/// Row `k`, column `c` of the channel as compared: the value, or its change from row `k - 1`
-/// (row 0: zero, or NaN where the value is not finite).
+/// Row `k`, column `c` of the channel as compared, the values times `f`: the value, or its
+/// change from row `k - 1` (row 0: zero, or NaN where the value is not finite).
 #[inline(always)]
-fn feature(x: &ArrayView2<f64>, k: usize, c: usize, change: bool) -> f64 {
-    let v = x[[k, c]];
+fn feature(x: &ArrayView2<f64>, k: usize, c: usize, change: bool, f: Scaler) -> f64 {
+    let v = f.apply(x[[k, c]]);
     if !change {
         v
     } else if k == 0 {
         first_change(v)
     } else {
-        v - x[[k - 1, c]]
+        v - f.apply(x[[k - 1, c]])
     }
 }
 
 /// Root mean square distance of the channel's pooled template rows (as compared) to their
-/// mean; 1 where that is 0 or not finite (the data gives no unit to measure it in).
+/// mean; 1 where that is 0 or not finite (the data gives no unit to measure it in; the
+/// inputs are then at the scale of `invariant_scaled`, so that 1 is a fixed power of two
+/// times the largest input value, whatever the input's units).
 fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f64 {
     let n: usize = templates.iter().map(|y| y.nrows()).sum();
     if n == 0 {
@@ -202,7 +205,7 @@ fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f
     for c in cols.clone() {
         let sum = |y: &ArrayView2<f64>, f: &dyn Fn(f64) -> f64| {
             (0..y.nrows())
-                .map(|k| f(feature(y, k, c, change)))
+                .map(|k| f(feature(y, k, c, change, Scaler::new(0))))
                 .sum::<f64>()
         };
         let mean = templates.iter().map(|y| sum(y, &|v| v)).sum::<f64>() / n as f64;
@@ -221,38 +224,67 @@ fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f
 
 /// The demonstration and templates as [`kind`] decides, channel by channel (`groups`: the
 /// column ranges of the channels; empty means one channel of every column). With several
-/// channels each is divided by its spread in the transformed templates. Returns the
-/// transformed demonstration, templates and each channel's kind.
+/// channels each is divided by its spread in the transformed templates (a channel whose
+/// templates have none, by the power of two of the inputs' largest `|value|`), so the
+/// result does not depend on the units. Returns the transformed demonstration, templates
+/// and each channel's kind.
 pub fn invariant(
     demo: ArrayView2<f64>,
     templates: &[ArrayView2<f64>],
     groups: &[Range<usize>],
 ) -> (Array2<f64>, Vec<Array2<f64>>, Vec<Kind>) {
+    let largest = largest_abs(std::iter::once(demo).chain(templates.iter().copied()));
+    let unit = Scaler::to_unit(largest);
+    let (mut x, mut ys, kinds, unitless) = invariant_scaled(demo, templates, groups, unit);
+    if !unitless {
+        // one channel: back to the input's units (exact, as the scaling was)
+        let back = Scaler::new(-unit.k());
+        x.mapv_inplace(|v| back.apply(v));
+        ys.iter_mut()
+            .for_each(|y| y.mapv_inplace(|v| back.apply(v)));
+    }
+    (x, ys, kinds)
+}
+
+/// [`invariant`] of the inputs times `unit` (a power of two): each value is scaled before
+/// anything is formed from it, so that a difference of values near `f64::MAX` cannot
+/// overflow and no subnormal loses bits. The last value tells whether the result is
+/// unitless (several channels, each divided by its spread) rather than in the scaled
+/// input's units.
+pub(crate) fn invariant_scaled(
+    demo: ArrayView2<f64>,
+    templates: &[ArrayView2<f64>],
+    groups: &[Range<usize>],
+    unit: Scaler,
+) -> (Array2<f64>, Vec<Array2<f64>>, Vec<Kind>, bool) {
     let every = 0..demo.ncols();
     let groups = if groups.is_empty() {
         std::slice::from_ref(&every)
     } else {
         groups
     };
-    let kinds: Vec<Kind> = groups.iter().map(|g| kind(templates, g.clone())).collect();
+    // The templates are small: scaled copies. The demonstration is scaled value by value.
+    let owned: Vec<Array2<f64>> = templates.iter().map(|y| scaled(*y, unit.k())).collect();
+    let templates: Vec<ArrayView2<f64>> = owned.iter().map(|y| y.view()).collect();
+    let kinds: Vec<Kind> = groups.iter().map(|g| kind(&templates, g.clone())).collect();
     let several = groups.len() > 1;
     // per output column: the input column, whether it is a change, and its scale
     let mut plan = Vec::new();
     for (g, &k) in groups.iter().zip(&kinds) {
         let change = k == Kind::Change;
         let scale = if several {
-            spread(templates, g, change)
+            spread(&templates, g, change)
         } else {
             1.0
         };
         plan.extend(g.clone().map(|c| (c, change, scale)));
     }
     // one pass over each input, writing the output row by row
-    let transform = |x: &ArrayView2<f64>| {
+    let transform = |x: &ArrayView2<f64>, f: Scaler| {
         let mut out = Vec::with_capacity(x.nrows() * plan.len());
         for k in 0..x.nrows() {
             out.extend(plan.iter().map(|&(c, change, scale)| {
-                let v = feature(x, k, c, change);
+                let v = feature(x, k, c, change, f);
                 if several {
                     v / scale
                 } else {
@@ -262,8 +294,11 @@ pub fn invariant(
         }
         Array2::from_shape_vec((x.nrows(), plan.len()), out).expect("rows x columns")
     };
-    let ys = templates.iter().map(&transform).collect();
-    (transform(&demo), ys, kinds)
+    let ys = templates
+        .iter()
+        .map(|y| transform(y, Scaler::new(0)))
+        .collect();
+    (transform(&demo, unit), ys, kinds, several)
 }
 
 #[cfg(test)]

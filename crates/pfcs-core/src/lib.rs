@@ -62,6 +62,7 @@ mod error;
 mod features;
 mod metric;
 mod rfft;
+mod scale;
 mod score;
 mod segment;
 mod stream;

@@ -281,6 +281,13 @@ impl Scan {
         }
     }
 
+    /// The largest `|value|` of the demonstration and every sub-task.
+    pub(crate) fn largest(&self) -> f64 {
+        self.subtasks
+            .iter()
+            .fold(self.demo.max_abs, |m, s| m.max(s.max_abs))
+    }
+
     /// Whether every curve value is finite, whatever the method, proven from the largest
     /// `|value|` `L`: every metric's window sum is at most `128 t d L²` in magnitude (SSE's
     /// expansion after its power-of-two gains: `|u|, |v| < 2`, unscaled by at most `4 L²`),

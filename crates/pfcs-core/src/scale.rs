@@ -84,22 +84,69 @@ pub(crate) fn ldexp(v: f64, k: i32) -> f64 {
 /// else `None`.
 pub(crate) fn ldexp_exact(v: f64, k: i32) -> Option<f64> {
     let r = ldexp(v, k);
-    let exact = r.is_finite() && (r == 0.0) == (v == 0.0) && (r == 0.0 || r.abs() >= f64::MIN_POSITIVE);
+    let exact =
+        r.is_finite() && (r == 0.0) == (v == 0.0) && (r == 0.0 || r.abs() >= f64::MIN_POSITIVE);
     exact.then_some(r)
+}
+
+/// Multiplication by `2^k` for any `k`: one multiplication where `2^k` is a normal
+/// number, else [`ldexp`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Scaler {
+    k: i32,
+    f: Option<f64>,
+}
+
+impl Scaler {
+    pub(crate) fn new(k: i32) -> Self {
+        Scaler {
+            k,
+            f: (-1022..=1023).contains(&k).then(|| pow2(k)),
+        }
+    }
+
+    /// The shift that brings `largest` into `[1, 2)` (none for zero or non-finite).
+    pub(crate) fn to_unit(largest: f64) -> Self {
+        Scaler::new(-exponent(largest))
+    }
+
+    /// The exponent `k`.
+    pub(crate) fn k(self) -> i32 {
+        self.k
+    }
+
+    #[inline(always)]
+    pub(crate) fn apply(self, v: f64) -> f64 {
+        match self.f {
+            Some(f) => v * f,
+            None => ldexp(v, self.k),
+        }
+    }
+}
+
+/// The largest `|value|` of the arrays' finite values (0 if none).
+pub(crate) fn largest_abs<'a>(arrays: impl IntoIterator<Item = ArrayView2<'a, f64>>) -> f64 {
+    arrays.into_iter().fold(0.0f64, |m, a| {
+        a.iter().fold(m, |m, &v| {
+            if v.abs() > m && v.is_finite() {
+                v.abs()
+            } else {
+                m
+            }
+        })
+    })
 }
 
 /// A row-major copy of `a` times `2^k` (exact for the finite values this is used on:
 /// `k` brings the largest into `[1, 2)`, so nothing overflows, and subnormals scaled up
 /// are exact).
 pub(crate) fn scaled(a: ArrayView2<f64>, k: i32) -> Array2<f64> {
-    if k == 0 {
-        return a.to_owned();
+    let f = Scaler::new(k);
+    let mut out = a.as_standard_layout().into_owned();
+    if k != 0 {
+        out.mapv_inplace(|v| f.apply(v));
     }
-    let f = (-1022..=1023).contains(&k).then(|| pow2(k));
-    a.map(|&v| match f {
-        Some(f) => v * f,
-        None => ldexp(v, k),
-    })
+    out
 }
 
 #[cfg(test)]
@@ -111,7 +158,9 @@ mod tests {
         for k in -1074..=1023 {
             let v = ldexp(1.0, k);
             assert_eq!(exponent(v), k, "2^{k}");
-            assert_eq!(exponent(-v * 1.5), k, "1.5 * 2^{k}");
+            if k > -1074 {
+                assert_eq!(exponent(-v * 1.5), k, "1.5 * 2^{k}");
+            }
         }
         assert_eq!(exponent(f64::MAX), 1023);
         assert_eq!(exponent(f64::MIN_POSITIVE), -1022);
@@ -123,13 +172,15 @@ mod tests {
     #[test]
     fn scaling_back_is_exact_or_refused() {
         assert_eq!(ldexp_exact(3.0, 2000 - 1990), Some(3072.0));
-        assert_eq!(ldexp_exact(1.5, 1023), None); // overflow
+        assert_eq!(ldexp_exact(2.0, 1023), None); // overflow
+        assert_eq!(ldexp_exact(1.5, 1023), Some(1.5 * pow2(1023)));
         assert_eq!(ldexp_exact(1.0, 1023), Some(pow2(1023)));
         assert_eq!(ldexp_exact(1.0, -1022), Some(f64::MIN_POSITIVE));
         assert_eq!(ldexp_exact(1.0, -1023), None); // subnormal: fewer bits
         assert_eq!(ldexp_exact(0.0, -5000), Some(0.0));
         assert_eq!(ldexp_exact(-2.0, -1800 + 900), Some(-ldexp(1.0, -899)));
-        assert_eq!(ldexp(ldexp(1.25, 1800), -1800), 1.25);
+        assert_eq!(ldexp(ldexp(1.25, 900), -900), 1.25);
+        assert_eq!(ldexp(ldexp(1.25, -1000), 1000), 1.25);
         assert_eq!(paper_shift(1.0), 0);
         assert_eq!(paper_shift(ldexp(1.0, 127)), 0);
         assert_eq!(paper_shift(ldexp(1.0, 128)), -128);

@@ -8,6 +8,7 @@ use crate::cancel::Cancel;
 use crate::correlate::{curves, in_pool, Correlator, Method};
 use crate::error::{Error, Input, Result};
 use crate::metric::{Metric, Scan, Stats};
+use crate::scale::{ldexp_exact, paper_shift, scaled};
 use crate::score::score_matrix;
 
 /// Rows per piece of [`Segmenter::labels`].
@@ -121,14 +122,40 @@ impl Segmenter {
         demo: ArrayView2<f64>,
         subtasks: &[ArrayView2<f64>],
     ) -> Result<Array1<i64>> {
-        if self.mode == Mode::Gaps {
-            return Ok(self.segment(demo, subtasks)?.labels);
-        }
         check_shapes(self.metric, demo, subtasks)?;
+        if self.mode == Mode::Gaps {
+            // every curve at once, as `segment`, but not scaled back: nothing to overflow
+            let bytes = result_bytes(demo, subtasks);
+            self.check_limit(bytes)?;
+            let scan = check_values(demo, subtasks)?;
+            return in_pool(|| {
+                self.at_scale(demo, subtasks, scan, bytes, |demo, subtasks, scan, _| {
+                    let curves = self.scaled_curves(demo, subtasks, scan)?;
+                    let views: Vec<&[f64]> = curves.iter().map(|c| c.as_slice()).collect();
+                    gaps_curves_polling(&views, demo.nrows(), &self.cancel)
+                })
+            });
+        }
         let scan = check_values(demo, subtasks)?;
+        self.at_scale(
+            demo,
+            subtasks,
+            scan,
+            8 * demo.nrows() as u128,
+            |demo, subtasks, scan, _| self.labels_of(demo, subtasks, scan),
+        )
+    }
+
+    /// [`Segmenter::labels`] of checked input.
+    fn labels_of(
+        &self,
+        demo: ArrayView2<f64>,
+        subtasks: &[ArrayView2<f64>],
+        scan: &Scan,
+    ) -> Result<Array1<i64>> {
         let t = demo.nrows();
-        let corr = Correlator::new(self.metric, demo, subtasks, self.method, &scan)
-            .polling(&self.cancel);
+        let corr =
+            Correlator::new(self.metric, demo, subtasks, self.method, scan).polling(&self.cancel);
         let widths: Vec<usize> = subtasks.iter().map(|y| y.nrows()).collect();
         let w_max = widths.iter().copied().max().unwrap_or(1);
         let bounded = scan.curves_bounded(w_max, demo.ncols());
@@ -163,6 +190,55 @@ impl Segmenter {
     ) -> Result<Vec<Array1<f64>>> {
         check_shapes(self.metric, demo, subtasks)?;
         let bytes = result_bytes(demo, subtasks);
+        self.check_limit(bytes)?;
+        let scan = check_values(demo, subtasks)?;
+        self.at_scale(demo, subtasks, scan, bytes, |demo, subtasks, scan, k| {
+            let out = self.scaled_curves(demo, subtasks, scan)?;
+            // The data was scaled by 2^k: SSE and CCS curves by 2^2k (COS: k = 0).
+            let back = -2 * k;
+            out.into_iter()
+                .enumerate()
+                .map(|(i, mut c)| {
+                    if back != 0 && !c.par_chunks_mut(1 << 16).all(|ch| scale_back(ch, back)) {
+                        return Err(if back > 0 {
+                            Error::Overflow { subtask: i }
+                        } else {
+                            Error::Underflow { subtask: i }
+                        });
+                    }
+                    Ok(Array1::from(c))
+                })
+                .collect()
+        })
+    }
+
+    /// The curves of checked input as computed (at the scale [`Segmenter::at_scale`]
+    /// chose), [`Error::Overflow`] if one is not finite.
+    fn scaled_curves(
+        &self,
+        demo: ArrayView2<f64>,
+        subtasks: &[ArrayView2<f64>],
+        scan: &Scan,
+    ) -> Result<Vec<Vec<f64>>> {
+        let out = curves(self.metric, demo, subtasks, self.method, scan, &self.cancel);
+        self.cancel.check()?;
+        let t_max = subtasks.iter().map(|y| y.nrows()).max().unwrap_or(1);
+        if !scan.curves_bounded(t_max, demo.ncols()) {
+            for (i, c) in out.iter().enumerate() {
+                let finite = c
+                    .par_chunks(1 << 16)
+                    .all(|ch| ch.iter().fold(true, |ok, v| ok & v.is_finite()));
+                if !finite {
+                    return Err(Error::Overflow { subtask: i });
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// [`Error::TooLarge`] if `bytes` exceed [`Segmenter::memory_limit`] (or what can be
+    /// addressed).
+    fn check_limit(&self, bytes: u128) -> Result<()> {
         let limit = self
             .memory_limit
             .unwrap_or(isize::MAX as u128)
@@ -170,25 +246,48 @@ impl Segmenter {
         if bytes > limit {
             return Err(Error::TooLarge { bytes, limit });
         }
-        let scan = check_values(demo, subtasks)?;
-        let out = curves(self.metric, demo, subtasks, self.method, &scan, &self.cancel);
-        self.cancel.check()?;
-        let t_max = subtasks.iter().map(|y| y.nrows()).max().unwrap_or(1);
-        let bounded = scan.curves_bounded(t_max, demo.ncols());
-        out.into_iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let finite = bounded
-                    || c.par_chunks(1 << 16)
-                        .all(|ch| ch.iter().fold(true, |ok, v| ok & v.is_finite()));
-                if finite {
-                    Ok(Array1::from(c))
-                } else {
-                    Err(Error::Overflow { subtask: i })
-                }
-            })
-            .collect()
+        Ok(())
     }
+
+    /// Runs `f` on the inputs at the scale the metric computes at (see `scale.rs`): SSE and
+    /// CCS on scaled copies where the largest `|value|` is outside `2^±WINDOW` (`k`, the
+    /// shift applied, is then nonzero: `x · 2^k`), else, and for COS always, on the inputs
+    /// as given (`k = 0`). `result` is what the call allocates besides the copies, for the
+    /// memory limit.
+    fn at_scale<R>(
+        &self,
+        demo: ArrayView2<f64>,
+        subtasks: &[ArrayView2<f64>],
+        scan: Scan,
+        result: u128,
+        f: impl FnOnce(ArrayView2<f64>, &[ArrayView2<f64>], &Scan, i32) -> Result<R>,
+    ) -> Result<R> {
+        let k = match self.metric {
+            Metric::Cos => 0, // unit tangents: scale-free already
+            _ => paper_shift(scan.largest()),
+        };
+        if k == 0 {
+            return f(demo, subtasks, &scan, 0);
+        }
+        let rows = demo.nrows() + subtasks.iter().map(|y| y.nrows()).sum::<usize>();
+        self.check_limit(result.saturating_add(8 * rows as u128 * demo.ncols() as u128))?;
+        let x = scaled(demo, k);
+        let ys: Vec<Array2<f64>> = subtasks.iter().map(|y| scaled(*y, k)).collect();
+        let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
+        let scan = check_values(x.view(), &views)?; // finite: the scaling is exact
+        f(x.view(), &views, &scan, k)
+    }
+}
+
+/// Every value of `values` times `2^k`, if each is exactly representable.
+fn scale_back(values: &mut [f64], k: i32) -> bool {
+    values.iter_mut().all(|v| match ldexp_exact(*v, k) {
+        Some(r) => {
+            *v = r;
+            true
+        }
+        None => false,
+    })
 }
 
 /// The similarity curve of one sub-task over `demo`.

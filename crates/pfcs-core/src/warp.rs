@@ -37,6 +37,7 @@ use ndarray::{Array2, ArrayView2, Axis};
 
 use crate::cancel::Cancel;
 use crate::error::{Error, Input, Result};
+use crate::scale::{ldexp_exact, Scaler};
 use crate::segment::check_subtask_values;
 
 mod relax;
@@ -172,13 +173,19 @@ pub fn auto_stride(templates: &[ArrayView2<f64>]) -> usize {
 
 /// Means of consecutive blocks of `s` rows (the last block may be shorter).
 pub fn block_mean(x: ArrayView2<f64>, s: usize) -> Array2<f64> {
+    block_mean_scaled(x, s, Scaler::new(0))
+}
+
+/// [`block_mean`] of `x` times a power of two (each value scaled before it is summed, so
+/// that nothing overflows; exact, so the means are the unscaled ones times it).
+fn block_mean_scaled(x: ArrayView2<f64>, s: usize, f: Scaler) -> Array2<f64> {
     let s = s.max(1);
     let rows = x.nrows().div_ceil(s);
     let mut out = Array2::zeros((rows, x.ncols()));
     for (mut o, block) in out.outer_iter_mut().zip(x.axis_chunks_iter(Axis(0), s)) {
         let n = block.nrows() as f64;
         for r in block.outer_iter() {
-            o += &r;
+            o.iter_mut().zip(r).for_each(|(o, &v)| *o += f.apply(v));
         }
         o /= n;
     }
@@ -274,22 +281,54 @@ impl Warper {
     /// Explains `demo` (`T x d`) as a chain of `templates` (each `t_i x d`, class
     /// `classes[i]`; classes are numbered `0..C` and each has at least one template).
     /// Returns the chain's segments in order, covering `0..T`.
+    ///
+    /// Computed on the data scaled by the power of two that brings its largest `|value|`
+    /// into `[1, 2)` (exact: the same chain for the data times any power of two, see
+    /// `scale.rs`); the costs are scaled back, and [`Error::WarpCostRange`] says so where
+    /// one is not representable at the input's scale ([`Warper::segment_unscaled`] does
+    /// not scale them back).
     pub fn segment(
         &self,
         demo: ArrayView2<f64>,
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
+        let (segs, k) = self.chain(demo, templates, classes)?;
+        scale_costs(segs, k)
+    }
+
+    /// [`Warper::segment`] with `cost` and `runner_up` as computed, on the data scaled to
+    /// `[1, 2)`: the same segments and confidences, and nothing to leave float64's range.
+    pub fn segment_unscaled(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<Vec<WarpSegment>> {
+        Ok(self.chain(demo, templates, classes)?.0)
+    }
+
+    /// The chain with its costs `2^-k` times those at the input's scale.
+    pub(crate) fn chain(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<(Vec<WarpSegment>, i32)> {
         self.check_memory(demo.dim(), templates, classes, 0)?;
-        let n_classes = check(demo, templates, classes)?;
+        let (n_classes, largest) = check(demo, templates, classes)?;
         check_order(self.occurrence, self.order.as_deref(), n_classes)?;
         let s = if self.stride == 0 {
             auto_stride(templates)
         } else {
             self.stride
         };
-        let x = block_mean(demo, s);
-        let ys: Vec<Array2<f64>> = templates.iter().map(|y| block_mean(*y, s)).collect();
+        let unit = Scaler::to_unit(largest);
+        let x = block_mean_scaled(demo, s, unit);
+        let ys: Vec<Array2<f64>> = templates
+            .iter()
+            .map(|y| block_mean_scaled(*y, s, unit))
+            .collect();
         let yv: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
         let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
         let cancel = &self.cancel;
@@ -333,8 +372,34 @@ impl Warper {
             })
             .collect();
         cancel.check()?;
-        Ok(segs)
+        Ok((segs, -2 * unit.k()))
     }
+}
+
+/// The costs of `segs` times `2^k`, exactly, or [`Error::WarpCostRange`].
+pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegment>> {
+    if k == 0 {
+        return Ok(segs);
+    }
+    let back = |v: f64| {
+        if v.is_finite() {
+            ldexp_exact(v, k).ok_or(Error::WarpCostRange {
+                too_large: k > 0,
+                exponent: crate::scale::exponent(v) + k,
+            })
+        } else {
+            Ok(v) // inf: no other class fits; NaN: not computed
+        }
+    };
+    segs.into_iter()
+        .map(|s| {
+            Ok(WarpSegment {
+                cost: back(s.cost)?,
+                runner_up: back(s.runner_up)?,
+                ..s
+            })
+        })
+        .collect()
 }
 
 fn no_alignment(t: usize, s: usize) -> Error {
@@ -392,8 +457,12 @@ fn check_order(occurrence: Occurrence, order: Option<&[usize]>, n_classes: usize
     Ok(())
 }
 
-/// Shapes, classes and values; returns the number of classes.
-fn check(demo: ArrayView2<f64>, templates: &[ArrayView2<f64>], classes: &[usize]) -> Result<usize> {
+/// Shapes, classes and values; returns the number of classes and the largest `|value|`.
+fn check(
+    demo: ArrayView2<f64>,
+    templates: &[ArrayView2<f64>],
+    classes: &[usize],
+) -> Result<(usize, f64)> {
     let (t, d) = demo.dim();
     if t == 0 {
         return Err(Error::EmptyDemo);
@@ -439,15 +508,8 @@ fn check(demo: ArrayView2<f64>, templates: &[ArrayView2<f64>], classes: &[usize]
     let largest = check_subtask_values(templates)?
         .iter()
         .fold(demo_stats.max_abs, |m, s| m.max(s.max_abs));
-    // Every chain cost is at most (samples) x d x (2 max|value|)^2: it must stay finite.
-    let samples = (t + templates.iter().map(|y| y.nrows()).sum::<usize>()) as f64;
-    if !(samples * d as f64 * (2.0 * largest).powi(2)).is_finite() {
-        return Err(Error::ShapeMismatch(format!(
-            "values up to {largest:e} overflow the warping cost (a sum of squared distances in \
-             float64); rescale the data, e.g. to metres"
-        )));
-    }
-    Ok(n_classes)
+    // Scaled to [1, 2), every chain cost is at most (samples) x d x 16: always finite.
+    Ok((n_classes, largest))
 }
 
 /// The frames of several templates, stored per dimension (column-major) so the distances
@@ -1075,7 +1137,11 @@ mod tests {
             .unwrap();
         for s in &segs {
             let y = if s.template == 0 { &a } else { &b };
-            let direct = best_single(demo.slice(ndarray::s![s.start..s.stop, ..]), &[y.view()], &Cancel::never());
+            let direct = best_single(
+                demo.slice(ndarray::s![s.start..s.stop, ..]),
+                &[y.view()],
+                &Cancel::never(),
+            );
             assert!(
                 (direct - s.cost).abs() <= 1e-12 * direct.max(1.0),
                 "{direct} {}",
@@ -1318,7 +1384,10 @@ mod tests {
                     .segment(demo.view(), &views, &classes)
                     .unwrap();
                 assert!(one.len() == 1 && one[0].class == 2);
-                assert!(close(one[0].cost, best_single(demo.view(), &[views[2]], &Cancel::never())));
+                assert!(close(
+                    one[0].cost,
+                    best_single(demo.view(), &[views[2]], &Cancel::never())
+                ));
             }
         }
     }

@@ -15,8 +15,9 @@ use std::ops::Range;
 use ndarray::ArrayView2;
 
 use crate::error::{Error, Result};
-use crate::features::{invariant, Features};
-use crate::warp::{auto_stride, Occurrence, WarpSegment, Warper, MAX_ONCE_CLASSES};
+use crate::features::{invariant_scaled, Features};
+use crate::scale::{largest_abs, Scaler};
+use crate::warp::{auto_stride, scale_costs, Occurrence, WarpSegment, Warper, MAX_ONCE_CLASSES};
 
 /// Multiples of the automatic stride whose majority decides the order (chosen on the
 /// table-setting task with a published ground truth; (1, 2, 3) gives the same there).
@@ -65,12 +66,41 @@ fn round_half_even(v: f64) -> usize {
 impl WarpSegmenter {
     /// Explains `demo` as a chain of `templates` (class `classes[i]`), as [`Warper::segment`]
     /// does, on the default features and with the voted order.
+    ///
+    /// The same segments for the inputs times any power of two (the features are formed
+    /// from the inputs scaled to `[1, 2)`); the costs are those of the features as compared
+    /// (with several channels unitless, else in the input's units squared), and
+    /// [`crate::Error::WarpCostRange`] where one cannot be represented
+    /// ([`WarpSegmenter::segment_unscaled`] does not scale them back).
     pub fn segment(
         &self,
         demo: ArrayView2<f64>,
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
+        let (segs, k) = self.chain(demo, templates, classes)?;
+        scale_costs(segs, k)
+    }
+
+    /// [`WarpSegmenter::segment`] with `cost` and `runner_up` as computed (at the scale the
+    /// computation chose): the same segments and confidences, and nothing that can leave
+    /// float64's range.
+    pub fn segment_unscaled(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<Vec<WarpSegment>> {
+        Ok(self.chain(demo, templates, classes)?.0)
+    }
+
+    /// The chain with its costs `2^-k` times those [`WarpSegmenter::segment`] returns.
+    fn chain(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<(Vec<WarpSegment>, i32)> {
         // before anything is read: the features are a float64 copy of every input
         let copies: u128 = (demo.nrows() + templates.iter().map(|y| y.nrows()).sum::<usize>())
             as u128
@@ -84,10 +114,16 @@ impl WarpSegmenter {
         self.warper
             .check_memory(demo.dim(), templates, classes, extra)?;
         let transformed = (self.features == Features::Auto && self.shapes_agree(demo, templates))
-            .then(|| invariant(demo, templates, &self.channels));
-        let (x, ys): (ArrayView2<f64>, Vec<ArrayView2<f64>>) = match &transformed {
-            Some((x, ys, _)) => (x.view(), ys.iter().map(|y| y.view()).collect()),
-            None => (demo, templates.to_vec()),
+            .then(|| {
+                let largest = largest_abs(std::iter::once(demo).chain(templates.iter().copied()));
+                let unit = Scaler::to_unit(largest);
+                let (x, ys, _, unitless) = invariant_scaled(demo, templates, &self.channels, unit);
+                // the costs of one channel's features are in the scaled input's units
+                (x, ys, if unitless { 0 } else { -2 * unit.k() })
+            });
+        let (x, ys, k): (ArrayView2<f64>, Vec<ArrayView2<f64>>, i32) = match &transformed {
+            Some((x, ys, k)) => (x.view(), ys.iter().map(|y| y.view()).collect(), *k),
+            None => (demo, templates.to_vec(), 0),
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let mut warper = self.warper.clone();
@@ -99,7 +135,8 @@ impl WarpSegmenter {
         {
             warper.order = self.voted_order(x, &ys, classes)?;
         }
-        warper.segment(x, &ys, classes)
+        let (segs, k_chain) = warper.chain(x, &ys, classes)?;
+        Ok((segs, k + k_chain))
     }
 
     /// Whether the features can be formed; otherwise the engine's checks name the problem.
@@ -127,7 +164,7 @@ impl WarpSegmenter {
                 runner_up: false,
                 ..self.warper.clone()
             };
-            let segs = match w.segment(x, ys, classes) {
+            let segs = match w.segment_unscaled(x, ys, classes) {
                 Ok(segs) => segs,
                 Err(Error::Interrupted) => return Err(Error::Interrupted),
                 Err(_) => continue, // too coarse for this demonstration: no vote

@@ -40,8 +40,14 @@ fn warpers(cancel: &Cancel) -> Vec<(&'static str, WarpSegmenter)> {
         ("once", w(Occurrence::Once, None, 12, false)),
         ("repeat", w(Occurrence::Repeat, None, 12, false)),
         ("subset", w(Occurrence::Subset, None, 12, false)),
-        ("order", w(Occurrence::Subset, Some(vec![2, 0, 1]), 12, false)),
-        ("once order", w(Occurrence::Once, Some(vec![1, 2, 0]), 12, false)),
+        (
+            "order",
+            w(Occurrence::Subset, Some(vec![2, 0, 1]), 12, false),
+        ),
+        (
+            "once order",
+            w(Occurrence::Once, Some(vec![1, 2, 0]), 12, false),
+        ),
         ("relax", w(Occurrence::Once, None, 0, false)),
         ("relax subset", w(Occurrence::Subset, None, 0, false)),
         ("vote", w(Occurrence::Subset, None, 12, true)),
@@ -78,11 +84,10 @@ fn a_cancelled_token_stops_every_path_and_a_fresh_one_changes_nothing() {
     let cancelled = Cancel::new();
     cancelled.cancel();
     let fresh = Cancel::new();
-    for ((name, stopped), ((_, plain), (_, live))) in warpers(&cancelled).into_iter().zip(
-        warpers(&Cancel::never())
-            .into_iter()
-            .zip(warpers(&fresh)),
-    ) {
+    for ((name, stopped), ((_, plain), (_, live))) in warpers(&cancelled)
+        .into_iter()
+        .zip(warpers(&Cancel::never()).into_iter().zip(warpers(&fresh)))
+    {
         assert_eq!(
             stopped.segment(x.view(), &views, &classes),
             Err(Error::Interrupted),
@@ -104,9 +109,21 @@ fn a_cancelled_token_stops_every_path_and_a_fresh_one_changes_nothing() {
         .zip(paper(&Cancel::never()).into_iter().zip(paper(&fresh)))
     {
         let what = format!("{:?} {:?} {:?}", plain.metric, plain.mode, plain.method);
-        assert_eq!(stopped.segment(x.view(), &views).err(), Some(Error::Interrupted), "{what}");
-        assert_eq!(stopped.labels(x.view(), &views).err(), Some(Error::Interrupted), "{what}");
-        assert_eq!(stopped.curves(x.view(), &views).err(), Some(Error::Interrupted), "{what}");
+        assert_eq!(
+            stopped.segment(x.view(), &views).err(),
+            Some(Error::Interrupted),
+            "{what}"
+        );
+        assert_eq!(
+            stopped.labels(x.view(), &views).err(),
+            Some(Error::Interrupted),
+            "{what}"
+        );
+        assert_eq!(
+            stopped.curves(x.view(), &views).err(),
+            Some(Error::Interrupted),
+            "{what}"
+        );
         let (a, b) = (
             plain.segment(x.view(), &views).unwrap(),
             live.segment(x.view(), &views).unwrap(),
@@ -148,7 +165,10 @@ fn a_running_call_stops_soon_after_it_is_cancelled() {
             let err = h.join().unwrap();
             let took = at.elapsed();
             // A call may finish before the flag is seen: then it is no error.
-            assert!(matches!(err, None | Some(Error::Interrupted)), "{what}: {err:?}");
+            assert!(
+                matches!(err, None | Some(Error::Interrupted)),
+                "{what}: {err:?}"
+            );
             assert!(took < Duration::from_millis(500), "{what}: {took:?}");
         });
     };
@@ -166,14 +186,20 @@ fn a_running_call_stops_soon_after_it_is_cancelled() {
         let what = format!("{:?} {:?} {:?}", seg.metric, seg.mode, seg.method);
         stop_after(
             &|cancel| {
-                let s = Segmenter { cancel, ..seg.clone() };
+                let s = Segmenter {
+                    cancel,
+                    ..seg.clone()
+                };
                 s.segment(x.view(), &long_views).err()
             },
             &what,
         );
         stop_after(
             &|cancel| {
-                let s = Segmenter { cancel, ..seg.clone() };
+                let s = Segmenter {
+                    cancel,
+                    ..seg.clone()
+                };
                 s.labels(x.view(), &long_views).err()
             },
             &what,

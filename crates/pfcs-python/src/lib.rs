@@ -175,7 +175,12 @@ fn predicted_ns(segmenter: &Segmenter, demo: ArrayView2<f64>, subtasks: &[ArrayV
 
 /// The warp's predicted one-core time in nanoseconds: a nanosecond per cell of each pass,
 /// the vote's coarser passes and the confidences (a repeat pass) on top.
-fn warp_ns(segmenter: &WarpSegmenter, demo: ArrayView2<f64>, templates: &[ArrayView2<f64>], classes: &[usize]) -> f64 {
+fn warp_ns(
+    segmenter: &WarpSegmenter,
+    demo: ArrayView2<f64>,
+    templates: &[ArrayView2<f64>],
+    classes: &[usize],
+) -> f64 {
     let w = &segmenter.warper;
     let cells = w.cells(demo.dim(), templates, classes) as f64;
     let repeat = Warper {
@@ -184,7 +189,11 @@ fn warp_ns(segmenter: &WarpSegmenter, demo: ArrayView2<f64>, templates: &[ArrayV
         ..w.clone()
     }
     .cells(demo.dim(), templates, classes) as f64;
-    let vote = if segmenter.vote && w.order.is_none() { 0.6 } else { 0.0 };
+    let vote = if segmenter.vote && w.order.is_none() {
+        0.6
+    } else {
+        0.0
+    };
     cells * (1.0 + vote) + if w.runner_up { repeat } else { 0.0 }
 }
 
@@ -252,7 +261,11 @@ fn similarity<'py>(
     let (x, y) = (demo.as_array(), subtask.as_array());
     let ns = predicted_ns(&segmenter, x, &[y]);
     let mut curves = run(py, ns, |cancel| {
-        Segmenter { cancel, ..segmenter }.curves(x, &[y])
+        Segmenter {
+            cancel,
+            ..segmenter
+        }
+        .curves(x, &[y])
     })?
     .map_err(|e| py_error(e, &|_| "the sub-task".into()))?;
     Ok(curves.pop().unwrap_or_default().into_pyarray(py))
@@ -285,7 +298,11 @@ fn segment<'py>(
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let ns = predicted_ns(&segmenter, x, &ys);
     let (seg, runs) = run(py, ns, |cancel| {
-        let seg = Segmenter { cancel, ..segmenter }.segment(x, &ys)?;
+        let seg = Segmenter {
+            cancel,
+            ..segmenter
+        }
+        .segment(x, &ys)?;
         let runs = seg.segments();
         Ok((seg, runs))
     })?
@@ -305,11 +322,12 @@ fn segment<'py>(
     Ok((seg.labels.into_pyarray(py), curves, runs))
 }
 
-/// labels(demo, subtasks, names, metric, mode, method) -> ndarray
+/// labels(demo, subtasks, names, metric, mode, method, memory_limit=None) -> ndarray
 ///
 /// The labels alone (fill: computed piece by piece, memory O(T + M) beyond the input).
 #[pyfunction]
-#[pyo3(signature = (demo, subtasks, names, metric, mode, method))]
+#[pyo3(signature = (demo, subtasks, names, metric, mode, method, memory_limit=None))]
+#[allow(clippy::too_many_arguments)]
 fn labels<'py>(
     py: Python<'py>,
     demo: PyReadonlyArray2<'py, f64>,
@@ -318,13 +336,20 @@ fn labels<'py>(
     metric: &str,
     mode: &str,
     method: &str,
+    memory_limit: Option<u128>,
 ) -> PyResult<Bound<'py, PyArray1<i64>>> {
-    let segmenter = segmenter(metric, mode, method, None)?;
+    let segmenter = segmenter(metric, mode, method, memory_limit)?;
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let ns = predicted_ns(&segmenter, x, &ys);
-    let z = run(py, ns, |cancel| Segmenter { cancel, ..segmenter }.labels(x, &ys))?
-        .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
+    let z = run(py, ns, |cancel| {
+        Segmenter {
+            cancel,
+            ..segmenter
+        }
+        .labels(x, &ys)
+    })?
+    .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     Ok(z.into_pyarray(py))
 }
 
@@ -339,9 +364,11 @@ type WarpRow = (usize, usize, usize, usize, f64, f64);
 /// solved by the exact programme (tests lower it to reach the relaxation on small inputs);
 /// `runner_up=False` skips the confidences (each then 0), when only the chain is wanted;
 /// `features` ("raw" or "auto"), `channels` (column ranges) and `vote` (the order by the
-/// majority of three resolutions) make it pfcs's default method (`WarpSegmenter`).
+/// majority of three resolutions) make it pfcs's default method (`WarpSegmenter`);
+/// `costs=False` returns the costs as computed (the data scaled to [1, 2)), for the labels
+/// alone: nothing can then be out of float64's range.
 #[pyfunction]
-#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false, memory_limit=None))]
+#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false, memory_limit=None, costs=true))]
 #[allow(clippy::too_many_arguments)]
 fn warp<'py>(
     py: Python<'py>,
@@ -358,6 +385,7 @@ fn warp<'py>(
     channels: Option<Vec<(usize, usize)>>,
     vote: bool,
     memory_limit: Option<u128>,
+    costs: bool,
 ) -> PyResult<Vec<WarpRow>> {
     let warper = Warper {
         occurrence: parse::<Occurrence>(occurrence)?,
@@ -384,7 +412,11 @@ fn warp<'py>(
     let segs = run(py, ns, |cancel| {
         let mut segmenter = segmenter;
         segmenter.warper.cancel = cancel;
-        segmenter.segment(x, &ys, &classes)
+        if costs {
+            segmenter.segment(x, &ys, &classes)
+        } else {
+            segmenter.segment_unscaled(x, &ys, &classes)
+        }
     })?
     .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
     Ok(segs
