@@ -536,6 +536,22 @@ def _run_local(items, subs, metric, mode, method, load_options, preprocess, on_e
     return results
 
 
+def _sendable(name: str, demo: Any) -> np.ndarray:
+    """The demonstration as the contiguous float64 array scattered to a worker; MemoryError
+    (before copying) where that copy would not fit in this machine's memory."""
+    from .segment import _physical_memory
+
+    X = as_matrix(demo, f"demonstration {name!r}")
+    limit = _physical_memory()
+    if not X.flags.c_contiguous and limit is not None and 8 * X.size > limit:
+        raise MemoryError(
+            f"demonstration {name!r} ({X.shape[0]} x {X.shape[1]}) needs a contiguous copy of {8 * X.size} bytes "
+            f"({8 * X.size / 2**30:.1f} GiB) to be sent to the cluster, more than this machine's memory "
+            f"({limit / 2**30:.1f} GiB); split it into pieces, or save it to a file the workers read"
+        )
+    return np.ascontiguousarray(X)
+
+
 def _run_dask(client, items, subs, metric, mode, method, load_options, preprocess, on_error, keep_labels, bar):
     try:
         from distributed import Client, as_completed
@@ -556,13 +572,21 @@ def _run_dask(client, items, subs, metric, mode, method, load_options, preproces
         # same names would collide). broadcast: a copy on every worker, reused by every task.
         (sub_future,) = client.scatter([subs], broadcast=True, hash=False)
         futures = {}
+        failed: Dict[str, Dict[str, Any]] = {}
         for name, demo in items:
             if not isinstance(demo, (str, os.PathLike)):
-                demo = client.scatter(np.ascontiguousarray(as_matrix(demo, f"demonstration {name!r}")), hash=False)
+                try:
+                    demo = client.scatter(_sendable(name, demo), hash=False)
+                except MemoryError as exc:
+                    if on_error == "raise":
+                        raise
+                    failed[name] = _failed(name, exc)
+                    bar.update(name)
+                    continue
             f = client.submit(_run_one, name, demo, sub_future, metric, mode, method, load_options, preprocess,
                               keep_labels, pure=False, key=f"pfcs-segment-{len(futures)}-{abs(hash(name))}")
             futures[f] = name
-        done: Dict[str, Dict[str, Any]] = {}
+        done: Dict[str, Dict[str, Any]] = dict(failed)
         for f in as_completed(list(futures)):
             name = futures[f]
             try:

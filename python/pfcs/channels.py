@@ -64,6 +64,16 @@ def _channel_array(name: str, value: Any, where: str) -> np.ndarray:
         raise ValueError(f"{where}channel {name!r} must be 2-D (T, d) with samples as rows, got shape {arr.shape}{hint}")
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ValueError(f"{where}channel {name!r} is empty (shape {arr.shape}); every channel needs at least one sample and one column")
+    from .segment import _physical_memory
+
+    limit = _physical_memory()
+    need = 9 * arr.size  # the float64 copy and the finiteness mask
+    if limit is not None and need > limit:
+        raise MemoryError(
+            f"{where}channel {name!r} ({arr.shape[0]} samples x {arr.shape[1]} columns) needs {need} bytes "
+            f"({need / 2**30:.1f} GiB: a float64 copy and its finiteness check), more than this machine's memory "
+            f"({limit / 2**30:.1f} GiB); split the demonstration into pieces and segment each"
+        )
     out = np.array(arr, dtype=np.float64, order="C", copy=True)
     bad = np.argwhere(~np.isfinite(out))
     if bad.size:
@@ -435,6 +445,7 @@ def combine(demo: Any, subtasks: Any, *, scaled: bool = True) -> Tuple[Any, Any,
                     "a channel must have the same columns everywhere"
                 )
         templates.append(Y)
+    _check_memory(D, templates, scaled)
     scales = channel_scales(templates) if scaled else {c: 1.0 for c in sorted(D.names)}
     order = list(scales)
 
@@ -451,6 +462,28 @@ def combine(demo: Any, subtasks: Any, *, scaled: bool = True) -> Tuple[Any, Any,
             out_items.append((name, matrix(next(it))))
     out = dict(out_items) if named else [v for _, v in out_items]
     return X, out, scales
+
+
+def _check_memory(demo: "Demonstration", templates: List["Demonstration"], scaled: bool) -> None:
+    """MemoryError, before anything is allocated, if laying the channels side by side (a
+    float64 copy of every input; with scaling, one channel's quotient on top) needs more
+    than this machine's memory."""
+    from .segment import _physical_memory
+
+    limit = _physical_memory()
+    if limit is None:
+        return
+    width = sum(demo.dims.values())
+    rows = demo.n_samples + sum(y.n_samples for y in templates)
+    widest = max(demo.dims.values())
+    need = 8 * (rows * width + (demo.n_samples * widest if scaled else 0))
+    if need > limit:
+        raise MemoryError(
+            f"combining the channels needs {need} bytes ({need / 2**30:.1f} GiB: the demonstration's "
+            f"{width} columns side by side for {demo.n_samples} samples, float64), more than this machine's "
+            f"memory ({limit / 2**30:.1f} GiB); split the demonstration into pieces and segment each, or "
+            "pass fewer channels"
+        )
 
 
 # ---------------------------------------------------------------------------

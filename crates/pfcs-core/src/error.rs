@@ -100,6 +100,14 @@ pub enum Error {
         /// The limit: [`crate::Segmenter::memory_limit`], or the address space.
         limit: u128,
     },
+    /// The labels alone ([`crate::Segmenter::labels`], fill: one `i64` per sample and a
+    /// piece of every curve) would exceed the memory limit.
+    LabelsTooLarge {
+        /// The bytes they would need.
+        bytes: u128,
+        /// The limit: [`crate::Segmenter::memory_limit`], or the address space.
+        limit: u128,
+    },
     /// The warp's working arrays (block means, chain costs and their rows, the features)
     /// would exceed the memory limit.
     WarpTooLarge {
@@ -181,6 +189,13 @@ impl Error {
                 "the result needs {bytes} bytes ({:.1} GiB: scores T x M plus the curves, float64), \
                  more than the limit of {limit} bytes ({:.1} GiB); split the demonstration into \
                  pieces or segment fewer sub-tasks at once",
+                *bytes as f64 / 2f64.powi(30),
+                *limit as f64 / 2f64.powi(30)
+            ),
+            Error::LabelsTooLarge { bytes, limit } => format!(
+                "the labels need {bytes} bytes ({:.1} GiB: one int64 per sample plus a piece of \
+                 every curve), more than the limit of {limit} bytes ({:.1} GiB); split the \
+                 demonstration into pieces and label each",
                 *bytes as f64 / 2f64.powi(30),
                 *limit as f64 / 2f64.powi(30)
             ),

@@ -136,14 +136,23 @@ impl Segmenter {
                 })
             });
         }
+        // Before anything is read: the labels, and per sub-task a piece of its curve and of
+        // the rows it reads (or the FFT's spectra, of the same order).
+        let w_max = subtasks.iter().map(|y| y.nrows()).max().unwrap_or(1) as u128;
+        let (t, m) = (demo.nrows() as u128, subtasks.len() as u128);
+        let piece = (PIECE_ROWS as u128).max(4 * w_max) + 2 * w_max;
+        let bytes = 8 * (t + m * piece * (1 + demo.ncols() as u128));
+        let limit = self
+            .memory_limit
+            .unwrap_or(isize::MAX as u128)
+            .min(isize::MAX as u128);
+        if bytes > limit {
+            return Err(Error::LabelsTooLarge { bytes, limit });
+        }
         let scan = check_values(demo, subtasks)?;
-        self.at_scale(
-            demo,
-            subtasks,
-            scan,
-            8 * demo.nrows() as u128,
-            |demo, subtasks, scan, _| self.labels_of(demo, subtasks, scan),
-        )
+        self.at_scale(demo, subtasks, scan, 8 * t, |demo, subtasks, scan, _| {
+            self.labels_of(demo, subtasks, scan)
+        })
     }
 
     /// [`Segmenter::labels`] of checked input.

@@ -193,9 +193,19 @@ fn block_mean_scaled(x: ArrayView2<f64>, s: usize, f: Scaler) -> Array2<f64> {
 }
 
 impl Warper {
-    /// The bytes of the main working arrays for a demonstration of `dims` (`T x d`): block
-    /// means, per sample and chain state the best cost, its row and the floor, and the rows'
-    /// cost columns. A lower bound of the peak, from the shapes alone.
+    /// The bytes [`Warper::segment`] allocates for a demonstration of `dims` (`T x d`),
+    /// from the shapes alone, before anything is read. With `n = ⌈T/s⌉` samples and
+    /// `F = Σ⌈t_i/s⌉` template frames after the stride `s`, `S` chain states and `R` cells
+    /// per sample:
+    ///
+    /// `8 (n + 2F) d` (block means, the frames' columns) `+ 8 F` (distances)
+    /// `+ 16 R` (two cost columns) `+ 8 (3 + p) n S` (per sample and state the best cost,
+    /// its row and the floor of the trace-back, and for a known order with `Subset` (`p =
+    /// 1`) the running minimum).
+    ///
+    /// `S = 2^C`, `R = 2^(C-1) F` for `Once` / `Subset` with the order unknown (`C <= 12`);
+    /// `S = C + 1`, `R <= F` for a known order and the relaxation's repairs; `S = 1`,
+    /// `R = F` for `Repeat`. The segments and their confidences are `O(segments + t_max)`.
     pub fn working_bytes(
         &self,
         dims: (usize, usize),
@@ -214,16 +224,23 @@ impl Warper {
             .map(|y| (y.nrows() as u128).div_ceil(s))
             .sum();
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
-        let states: u128 = match (&self.order, self.occurrence) {
-            (_, Occurrence::Repeat) => 1,
-            (Some(o), _) => o.len() as u128 + 1,
-            (None, _) if n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES) => {
-                1u128 << n_classes
-            }
-            (None, _) => n_classes as u128 + 1,
+        let subset = self.occurrence == Occurrence::Subset;
+        // (states, whether the states take a running minimum, cells per template frame)
+        let (states, prefix, per_frame): (u128, bool, u128) = match (&self.order, self.occurrence) {
+            (_, Occurrence::Repeat) => (1, false, 1),
+            (Some(o), _) => (o.len() as u128 + 1, subset, 1),
+            (None, _) if n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES) => (
+                1u128 << n_classes,
+                false,
+                1u128 << n_classes.saturating_sub(1),
+            ),
+            (None, _) => (n_classes as u128 + 1, subset, 1),
         };
         let samples = t.div_ceil(s);
-        8 * ((samples + frames) * d + 3 * samples * states + 2 * frames * states.div_ceil(2).max(1))
+        8 * ((samples + 2 * frames) * d
+            + frames
+            + 2 * frames * per_frame
+            + (3 + prefix as u128) * samples * states)
     }
 
     /// The cells (template frames times samples, after the stride) of the chain's forward

@@ -101,18 +101,16 @@ impl WarpSegmenter {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<(Vec<WarpSegment>, i32)> {
-        // before anything is read: the features are a float64 copy of every input
-        let copies: u128 = (demo.nrows() + templates.iter().map(|y| y.nrows()).sum::<usize>())
-            as u128
-            * demo.ncols() as u128
-            * 8;
-        let extra = if self.features == Features::Auto {
-            copies
-        } else {
-            0
-        };
-        self.warper
-            .check_memory(demo.dim(), templates, classes, extra)?;
+        // before anything is read
+        let bytes = self.working_bytes(demo.dim(), templates, classes);
+        let limit = self
+            .warper
+            .memory_limit
+            .unwrap_or(isize::MAX as u128)
+            .min(isize::MAX as u128);
+        if bytes > limit {
+            return Err(Error::WarpTooLarge { bytes, limit });
+        }
         let transformed = (self.features == Features::Auto && self.shapes_agree(demo, templates))
             .then(|| {
                 let largest = largest_abs(std::iter::once(demo).chain(templates.iter().copied()));
@@ -127,16 +125,62 @@ impl WarpSegmenter {
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let mut warper = self.warper.clone();
-        if warper.order.is_none()
-            && self.vote
-            && warper.occurrence != Occurrence::Repeat
-            && n_classes <= MAX_ONCE_CLASSES
-            && !ys.is_empty()
-        {
+        if self.votes(n_classes) && !ys.is_empty() {
             warper.order = self.voted_order(x, &ys, classes)?;
         }
         let (segs, k_chain) = warper.chain(x, &ys, classes)?;
         Ok((segs, k + k_chain))
+    }
+
+    /// The bytes [`WarpSegmenter::segment`] allocates for a demonstration of `dims`, from
+    /// the shapes alone: the features (`8 (T + Σt_i) d` with [`Features::Auto`]) and the
+    /// largest of the passes' [`Warper::working_bytes`]: the vote's (the order unknown, at
+    /// [`VOTE_RESOLUTIONS`] times the automatic stride) and the chain's (at the stride asked
+    /// for, in the voted order: `C + 1` states).
+    pub fn working_bytes(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> u128 {
+        let rows = dims.0 as u128 + templates.iter().map(|y| y.nrows() as u128).sum::<u128>();
+        let features = match self.features {
+            Features::Auto => 8 * rows * dims.1 as u128,
+            Features::Raw => 0,
+        };
+        let n_classes = classes.iter().max().map_or(0, |c| c + 1);
+        let w = &self.warper;
+        if !self.votes(n_classes) {
+            return features + w.working_bytes(dims, templates, classes);
+        }
+        let s0 = auto_stride(templates);
+        let vote = VOTE_RESOLUTIONS
+            .iter()
+            .map(|&k| {
+                Warper {
+                    stride: round_half_even(s0 as f64 * k),
+                    order: None,
+                    ..w.clone()
+                }
+                .working_bytes(dims, templates, classes)
+            })
+            .max()
+            .unwrap_or(0);
+        let chain = Warper {
+            order: Some((0..n_classes).collect()),
+            ..w.clone()
+        }
+        .working_bytes(dims, templates, classes);
+        features + vote.max(chain)
+    }
+
+    /// Whether the order is voted on (not given, not `Repeat`, at most
+    /// [`MAX_ONCE_CLASSES`] classes).
+    fn votes(&self, n_classes: usize) -> bool {
+        self.warper.order.is_none()
+            && self.vote
+            && self.warper.occurrence != Occurrence::Repeat
+            && (1..=MAX_ONCE_CLASSES).contains(&n_classes)
     }
 
     /// Whether the features can be formed; otherwise the engine's checks name the problem.

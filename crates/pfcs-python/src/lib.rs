@@ -202,9 +202,9 @@ fn warp_ns(
 fn py_error(e: pfcs_core::Error, name: &dyn Fn(usize) -> String) -> PyErr {
     let msg = e.render(name);
     match e {
-        pfcs_core::Error::TooLarge { .. } | pfcs_core::Error::WarpTooLarge { .. } => {
-            PyMemoryError::new_err(msg)
-        }
+        pfcs_core::Error::TooLarge { .. }
+        | pfcs_core::Error::WarpTooLarge { .. }
+        | pfcs_core::Error::LabelsTooLarge { .. } => PyMemoryError::new_err(msg),
         pfcs_core::Error::Interrupted => PyKeyboardInterrupt::new_err(msg),
         _ => PyValueError::new_err(msg),
     }

@@ -1,0 +1,92 @@
+"""Memory before allocation on every path (issue 17): a 2^40-row virtual input (a
+broadcast scalar, 24 TiB as float64) is refused in well under a second with a
+``MemoryError`` that states the size and the way out -- by the warp in every mode, the
+paper's metrics, the labels alone, channel mappings and batches, before anything is read
+or copied.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+import pfcs
+
+BIG = np.broadcast_to(np.float64(0.5), (1 << 40, 3))
+RNG = np.random.default_rng(0)
+SUBS = {"a": RNG.standard_normal((50, 3)), "b": RNG.standard_normal((60, 3)), "c": RNG.standard_normal((70, 3))}
+
+
+def chans(a):
+    return {"p": a[:, :2], "g": a[:, 2:]}
+
+
+CASES = {
+    "warp default (subset, vote)": lambda: pfcs.segment(BIG, SUBS),
+    "warp once": lambda: pfcs.segment(BIG, SUBS, mode="once"),
+    "warp repeat": lambda: pfcs.segment(BIG, SUBS, mode="repeat"),
+    "warp order": lambda: pfcs.segment(BIG, SUBS, order=["c", "a"]),
+    "warp exact": lambda: pfcs.segment(BIG, SUBS, order="exact"),
+    "warp raw stride 50": lambda: pfcs.segment(BIG, SUBS, features="raw", stride=50),
+    "cos fill": lambda: pfcs.segment(BIG, SUBS, metric="cos"),
+    "sse gaps fft": lambda: pfcs.segment(BIG, SUBS, metric="sse", mode="gaps", method="fft"),
+    "ccs direct": lambda: pfcs.segment(BIG, SUBS, metric="ccs", method="direct"),
+    "similarity": lambda: pfcs.similarity(BIG, SUBS["a"]),
+    "labels fill": lambda: pfcs.labels(BIG, SUBS, metric="cos"),
+    "labels gaps": lambda: pfcs.labels(BIG, SUBS, metric="sse", mode="gaps"),
+    "labels warp": lambda: pfcs.labels(BIG, SUBS),
+    "channels warp": lambda: pfcs.segment(chans(BIG), {k: chans(v) for k, v in SUBS.items()}),
+    "channels cos": lambda: pfcs.segment(chans(BIG), {k: chans(v) for k, v in SUBS.items()}, metric="cos"),
+    "channels labels": lambda: pfcs.labels(chans(BIG), {k: chans(v) for k, v in SUBS.items()}),
+    "combine": lambda: pfcs.channels.combine(chans(BIG), {k: chans(v) for k, v in SUBS.items()}),
+}
+
+
+@pytest.mark.parametrize("call", list(CASES.values()), ids=list(CASES))
+def test_a_2_to_the_40_row_input_is_refused_at_once(call):
+    start = time.perf_counter()
+    with pytest.raises(MemoryError) as info:
+        call()
+    took = time.perf_counter() - start
+    assert took < 1.0, f"refused after {took:.2f} s"
+    msg = str(info.value)
+    assert "GiB" in msg and "bytes" in msg, msg  # the size
+    assert any(w in msg for w in ("split", "stride", "fewer")), msg  # the way out
+
+
+def test_a_batch_records_the_refusal_and_segments_the_rest():
+    good = RNG.standard_normal((400, 3)).cumsum(axis=0)
+    start = time.perf_counter()
+    res = pfcs.segment_many({"big": BIG, "good": good}, SUBS, on_error="record", progress=False)
+    assert time.perf_counter() - start < 2.0
+    assert list(res.errors) == ["big"] and res.errors["big"].startswith("MemoryError") and "GiB" in res.errors["big"]
+    assert [r["demo"] for r in res.summary_records()] == ["big", "good"]
+    with pytest.raises(MemoryError, match="GiB"):
+        pfcs.segment_many({"big": BIG}, SUBS, progress=False)
+
+
+def test_the_warp_formula_is_what_refuses():
+    """The default's limit is WarpSegmenter::working_bytes (docs/beyond.md): a limit just
+    above it passes the check, just below it refuses."""
+    from pfcs import _pfcs
+
+    x = RNG.standard_normal((20_000, 3)).cumsum(axis=0)
+    ys = [x[100:160].copy(), x[5000:5070].copy(), x[9000:9050].copy()]
+    run = lambda limit: _pfcs.warp(x, ys, [0, 1, 2], None, "subset", 0, None, features="auto", vote=True, memory_limit=limit)  # noqa: E731
+    with pytest.raises(MemoryError) as info:
+        run(1)
+    need = int(str(info.value).split()[2])
+    assert run(need)  # exactly the formula's bytes: accepted
+    with pytest.raises(MemoryError):
+        run(need - 1)
+    # T samples (stride 1: the shortest template is under 64 samples), C = 3 classes,
+    # d = 3: the features, then the largest pass: the vote at stride 2 (2^C states) or the
+    # chain in the voted order (C + 1 states, a running minimum).
+    t, d, frames = len(x), 3, sum(len(y) for y in ys)
+    features = 8 * (t + frames) * d
+    n2, f2 = -(-t // 2), sum(-(-len(y) // 2) for y in ys)
+    vote = 8 * ((n2 + 2 * f2) * d + f2 + 2 * f2 * 4 + 3 * n2 * 8)
+    chain = 8 * ((t + 2 * frames) * d + frames + 2 * frames + 4 * t * 4)
+    assert need == features + max(vote, chain)
