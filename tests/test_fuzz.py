@@ -9,6 +9,11 @@ else -- SystemError, a Rust panic (``pyo3_runtime.PanicException`` derives from
 BaseException), a segfault (which kills the run) -- fails. A returned result must be
 well-formed.
 
+The warp's modes (``once``, ``repeat``, ``subset``, a known order valid or not, ``"exact"``,
+strides and features) and channel mappings (missing, extra and mismatched channels, NaN or
+inf in one channel, a constant channel, 1-D, empty and object channels, ``Demonstration``
+objects) have their own fuzzers (issue 17), which also check that ``pfcs.labels`` agrees.
+
 The example budget is ``PFCS_FUZZ_EXAMPLES`` (default 300, well under a minute):
 
     PFCS_FUZZ_EXAMPLES=20000 python -m pytest tests/test_fuzz.py -q
@@ -207,3 +212,171 @@ def test_similarity_raises_only_documented_errors(demo, template, metric, method
     if c is not None:
         t, ty = len(np.asarray(demo)), len(np.asarray(template))
         assert c.dtype == np.float64 and c.shape == (t - ty + 1,) and np.isfinite(c).all()
+
+
+# ----------------------------------------------------------------------------- the warp's modes
+# Issue 17: every warp mode (once, repeat, subset, a known order, "exact"), stride and
+# features choice, valid or not, on arbitrary values: valid labels or a documented error.
+
+STRIDES = st.sampled_from([None, None, 1, 2, 3, 7, 0, -1, True, 2.5, "2"])
+FEATURES = st.sampled_from([None, None, "auto", "raw", "RAW", "velocity", 3])
+
+
+@st.composite
+def warp_problems(draw):
+    d = draw(st.sampled_from([1, 2, 3]))
+    t = draw(st.integers(1, 40))
+    elements = finite if draw(OFTEN) else values
+    demo = np.array(draw(st.lists(elements, min_size=t * d, max_size=t * d)), dtype=float).reshape(t, d)
+    n = draw(st.integers(1, 4))
+    names = [f"s{i}" for i in range(n)]
+    subs = {}
+    for name in names:
+        k = draw(st.integers(1, 3)) if draw(RARE) else 1
+        demos = []
+        for _ in range(k):
+            if draw(OFTEN) and t >= 2:
+                lo = draw(st.integers(0, t - 1))
+                hi = draw(st.integers(lo + 1, t))
+                with np.errstate(over="ignore"):
+                    demos.append(demo[lo:hi] * draw(st.sampled_from([1.0, 1.0, -1.0, 0.5, 1e-300, 1e300])))
+            else:
+                demos.append(draw(arrays(d=d, max_rows=12)))
+        subs[name] = demos if k > 1 else demos[0]
+    kw = {"metric": "warp"}
+    if draw(OFTEN):
+        kw["mode"] = draw(st.sampled_from(list(pfcs.WARP_MODES) + ["fill", "twice"]))
+    if draw(RARE):
+        kw["stride"] = draw(STRIDES)
+    if draw(RARE):
+        kw["features"] = draw(FEATURES)
+    if draw(st.booleans()):
+        kind = draw(st.sampled_from(["perm", "perm", "part", "exact", "dup", "unknown", "empty", "str"]))
+        perm = draw(st.permutations(names))
+        kw["order"] = {
+            "perm": perm,
+            "part": perm[: draw(st.integers(1, n))],
+            "exact": "exact",
+            "dup": perm + perm[:1],
+            "unknown": perm + ["nope"],
+            "empty": [],
+            "str": "s0",
+        }[kind]
+    return demo, subs, kw
+
+
+def check_warp(s, demo, subs, kw):
+    t = len(demo)
+    names = list(subs)
+    assert s.metric == "warp" and s.labels.shape == (t,) and s.labels.dtype == np.int64
+    assert ((s.labels >= 0) & (s.labels < len(names))).all()
+    pos = 0
+    for g in s.segments:
+        assert g.start == pos and g.stop > g.start and (s.labels[g.start:g.stop] == g.label).all()
+        assert g.name == names[g.label] and np.isfinite(g.score) and g.score <= 0
+        pos = g.stop
+    assert pos == t
+    assert len(s.confidence) == len(s.segments) and all(0 <= c <= 1 for c in s.confidence)
+    used = [g.label for g in s.segments]
+    if s.mode in ("once", "subset"):
+        assert len(set(used)) == len(used)
+    if s.mode == "once":
+        assert sorted(used) == list(range(len(names)))
+    order = kw.get("order")
+    if isinstance(order, list):
+        it = iter(names.index(o) for o in order)
+        assert all(any(u == o for o in it) for u in used), (used, order)  # a subsequence of it
+
+
+@FUZZ
+@given(warp_problems())
+def test_warp_modes_raise_only_documented_errors(problem):
+    demo, subs, kw = problem
+    s = call(pfcs.segment, demo, subs, **kw)
+    hypothesis.event("segmented" if s is not None else "refused")
+    if s is not None:
+        check_warp(s, demo, subs, kw)
+        z = call(pfcs.labels, demo, subs, **kw)
+        assert z is not None and np.array_equal(z, s.labels)
+
+
+# ----------------------------------------------------------------------------- channel mappings
+# Missing and extra channels, mismatched columns, NaN in one channel, a constant channel,
+# 1-D and empty channels, Demonstration objects, lists of demonstrations.
+
+
+@st.composite
+def channel_problems(draw):
+    t = draw(st.integers(2, 40))
+    rng = np.random.default_rng(draw(st.integers(0, 2**31)))
+    base = {"pos": np.cumsum(rng.standard_normal((t, 3)), axis=0), "grip": rng.uniform(-1, 1, (t, 1))}
+    if draw(RARE):
+        base["joints"] = rng.standard_normal((t, 2))
+
+    def damaged(ch):
+        ch = {k: v.copy() for k, v in ch.items()}
+        what = draw(st.sampled_from(["none"] * 30 + ["missing", "extra", "columns", "nan", "inf", "constant",
+                                                      "flat1d", "empty", "object", "rows"]))
+        key = draw(st.sampled_from(sorted(ch)))
+        if what == "missing" and len(ch) > 1:
+            del ch[key]
+        elif what == "extra":
+            ch["other"] = np.zeros((len(ch[key]), 1))
+        elif what == "columns":
+            ch[key] = np.c_[ch[key], ch[key][:, :1]]
+        elif what == "nan":
+            ch[key][draw(st.integers(0, len(ch[key]) - 1)), 0] = np.nan
+        elif what == "inf":
+            ch[key][0, 0] = -np.inf
+        elif what == "constant":
+            ch[key][:] = draw(st.sampled_from([0.0, 1.0, -3.5, 1e-300]))
+        elif what == "flat1d":
+            ch[key] = ch[key][:, 0]
+        elif what == "empty":
+            ch[key] = ch[key][:0]
+        elif what == "object":
+            ch[key] = ch[key].astype(object)
+        elif what == "rows" and len(ch) > 1:
+            ch[key] = ch[key][:-1]
+        return ch
+
+    demo = damaged(base)
+    subs = {}
+    for i in range(draw(st.integers(1, 4))):
+        k = draw(st.integers(1, 2))
+        pieces = []
+        for _ in range(k):
+            lo = draw(st.integers(0, t - 2))
+            hi = draw(st.integers(lo + 2, t))
+            pieces.append(damaged({c: v[lo:hi] for c, v in base.items()}))
+        subs[f"s{i}"] = pieces if k > 1 else pieces[0]
+    if draw(RARE):
+        from pfcs.channels import Demonstration
+
+        try:
+            demo = Demonstration(demo)
+        except (ValueError, TypeError):
+            pass
+    kw = {}
+    if draw(st.booleans()):
+        kw["metric"] = draw(st.sampled_from(pfcs.ALL_METRICS))
+        if draw(st.booleans()):
+            kw["mode"] = draw(st.sampled_from(pfcs.WARP_MODES if kw["metric"] == "warp" else pfcs.MODES))
+    return demo, subs, kw
+
+
+@FUZZ
+@given(channel_problems())
+def test_channel_mappings_raise_only_documented_errors(problem):
+    demo, subs, kw = problem
+    s = call(pfcs.segment, demo, subs, **kw)
+    hypothesis.event("segmented" if s is not None else "refused")
+    if s is None:
+        return
+    t = len(next(iter(demo.values()))) if isinstance(demo, dict) else demo.n_samples
+    assert s.labels.shape == (t,) and s.labels.dtype == np.int64
+    assert ((s.labels >= -1) & (s.labels < len(subs))).all()
+    if s.metric == "warp":
+        assert (s.labels >= 0).all() and all(0 <= c <= 1 for c in s.confidence)
+    z = call(pfcs.labels, demo, subs, **kw)
+    assert z is not None and np.array_equal(z, s.labels)
