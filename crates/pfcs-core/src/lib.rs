@@ -56,6 +56,7 @@
 #![warn(missing_docs)]
 
 mod assign;
+mod cancel;
 mod check;
 mod correlate;
 mod error;
@@ -63,6 +64,7 @@ mod features;
 mod metric;
 mod pool;
 mod rfft;
+mod scale;
 mod score;
 mod segment;
 mod stream;
@@ -72,6 +74,7 @@ mod warp;
 mod warp_segmenter;
 
 pub use assign::{fill, fill_curves, gaps, gaps_curves, Mode, UNLABELLED};
+pub use cancel::Cancel;
 pub use correlate::{plan, Method, Plan};
 pub use error::{Error, Input, Result};
 pub use features::{changes, invariant, kind, Features, Kind, SAME_STATE};

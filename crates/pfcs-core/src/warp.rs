@@ -35,8 +35,10 @@
 
 use ndarray::{Array2, ArrayView2, Axis};
 
-use crate::check::{check_subtask_values, finite};
+use crate::cancel::Cancel;
+use crate::check::check_subtask_values;
 use crate::error::{Error, Input, Result};
+use crate::scale::{ldexp_exact, Scaler};
 
 mod chain;
 mod relax;
@@ -106,6 +108,9 @@ pub struct Warper {
     /// Refuse ([`Error::WarpTooLarge`]) when the working arrays would need more bytes than
     /// this; `None`: only what cannot be addressed. Checked before the data is read.
     pub memory_limit: Option<u128>,
+    /// Polled every millisecond or so of work: once cancelled, [`Warper::segment`] stops
+    /// and returns [`Error::Interrupted`].
+    pub cancel: Cancel,
 }
 
 impl Default for Warper {
@@ -117,6 +122,7 @@ impl Default for Warper {
             exact_classes: MAX_ONCE_CLASSES,
             runner_up: true,
             memory_limit: None,
+            cancel: Cancel::never(),
         }
     }
 }
@@ -133,13 +139,19 @@ pub fn auto_stride(templates: &[ArrayView2<f64>]) -> usize {
 
 /// Means of consecutive blocks of `s` rows (the last block may be shorter).
 pub fn block_mean(x: ArrayView2<f64>, s: usize) -> Array2<f64> {
+    block_mean_scaled(x, s, Scaler::new(0))
+}
+
+/// [`block_mean`] of `x` times a power of two (each value scaled before it is summed, so
+/// that nothing overflows; exact, so the means are the unscaled ones times it).
+pub(crate) fn block_mean_scaled(x: ArrayView2<f64>, s: usize, f: Scaler) -> Array2<f64> {
     let s = s.max(1);
     let rows = x.nrows().div_ceil(s);
     let mut out = Array2::zeros((rows, x.ncols()));
     for (mut o, block) in out.outer_iter_mut().zip(x.axis_chunks_iter(Axis(0), s)) {
         let n = block.nrows() as f64;
         for r in block.outer_iter() {
-            o += &r;
+            o.iter_mut().zip(r).for_each(|(o, &v)| *o += f.apply(v));
         }
         o /= n;
     }
@@ -147,9 +159,19 @@ pub fn block_mean(x: ArrayView2<f64>, s: usize) -> Array2<f64> {
 }
 
 impl Warper {
-    /// The bytes of the main working arrays for a demonstration of `dims` (`T x d`): block
-    /// means, per sample and chain state the best cost, its row and the floor, and the rows'
-    /// cost columns. A lower bound of the peak, from the shapes alone.
+    /// The bytes [`Warper::segment`] allocates for a demonstration of `dims` (`T x d`),
+    /// from the shapes alone, before anything is read. With `n = ⌈T/s⌉` samples and
+    /// `F = Σ⌈t_i/s⌉` template frames after the stride `s`, `S` chain states and `R` cells
+    /// per sample:
+    ///
+    /// `8 (n + 2F) d` (block means, the frames' columns) `+ 8 F` (distances)
+    /// `+ 16 R` (two cost columns) `+ 8 (3 + p) n S` (per sample and state the best cost,
+    /// its row and the floor of the trace-back, and for a known order with `Subset` (`p =
+    /// 1`) the running minimum).
+    ///
+    /// `S = 2^C`, `R = 2^(C-1) F` for `Once` / `Subset` with the order unknown (`C <= 12`);
+    /// `S = C + 1`, `R <= F` for a known order and the relaxation's repairs; `S = 1`,
+    /// `R = F` for `Repeat`. The segments and their confidences are `O(segments + t_max)`.
     pub fn working_bytes(
         &self,
         dims: (usize, usize),
@@ -168,16 +190,54 @@ impl Warper {
             .map(|y| (y.nrows() as u128).div_ceil(s))
             .sum();
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
-        let states: u128 = match (&self.order, self.occurrence) {
-            (_, Occurrence::Repeat) => 1,
-            (Some(o), _) => o.len() as u128 + 1,
-            (None, _) if n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES) => {
-                1u128 << n_classes
-            }
-            (None, _) => n_classes as u128 + 1,
+        let subset = self.occurrence == Occurrence::Subset;
+        // (states, whether the states take a running minimum, cells per template frame)
+        let (states, prefix, per_frame): (u128, bool, u128) = match (&self.order, self.occurrence) {
+            (_, Occurrence::Repeat) => (1, false, 1),
+            (Some(o), _) => (o.len() as u128 + 1, subset, 1),
+            (None, _) if n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES) => (
+                1u128 << n_classes,
+                false,
+                1u128 << n_classes.saturating_sub(1),
+            ),
+            (None, _) => (n_classes as u128 + 1, subset, 1),
         };
         let samples = t.div_ceil(s);
-        8 * ((samples + frames) * d + 3 * samples * states + 2 * frames * states.div_ceil(2).max(1))
+        8 * ((samples + 2 * frames) * d
+            + frames
+            + 2 * frames * per_frame
+            + (3 + prefix as u128) * samples * states)
+    }
+
+    /// The cells (template frames times samples, after the stride) of the chain's forward
+    /// pass for a demonstration of `dims`: the unit of its time, about a nanosecond each.
+    /// The relaxation (many classes, no order) runs up to `2 x 40` such passes of the
+    /// repeat chain; this counts them all.
+    pub fn cells(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> u128 {
+        let s = if self.stride == 0 {
+            auto_stride(templates)
+        } else {
+            self.stride
+        }
+        .max(1) as u128;
+        let frames: u128 = templates
+            .iter()
+            .map(|y| (y.nrows() as u128).div_ceil(s))
+            .sum();
+        let n_classes = classes.iter().max().map_or(0, |c| c + 1);
+        let passes: u128 = match (&self.order, self.occurrence) {
+            (_, Occurrence::Repeat) | (Some(_), _) => 1,
+            (None, _) if n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES) => {
+                1u128 << n_classes.saturating_sub(1)
+            }
+            (None, _) => 2 * relax::ROUNDS as u128,
+        };
+        (dims.0 as u128).div_ceil(s) * frames * passes * (dims.1 as u128).max(1)
     }
 
     /// [`Error::WarpTooLarge`] if [`Warper::working_bytes`] plus `extra` exceed the limit.
@@ -204,39 +264,75 @@ impl Warper {
     /// Explains `demo` (`T x d`) as a chain of `templates` (each `t_i x d`, class
     /// `classes[i]`; classes are numbered `0..C` and each has at least one template).
     /// Returns the chain's segments in order, covering `0..T`.
+    ///
+    /// Computed on the data scaled by the power of two that brings its largest `|value|`
+    /// into `[1, 2)` (exact: the same chain for the data times any power of two, see
+    /// `scale.rs`); the costs are scaled back, and [`Error::WarpCostRange`] says so where
+    /// one is not representable at the input's scale ([`Warper::segment_unscaled`] does
+    /// not scale them back).
     pub fn segment(
         &self,
         demo: ArrayView2<f64>,
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
+        let (segs, k) = self.chain(demo, templates, classes)?;
+        scale_costs(segs, k)
+    }
+
+    /// [`Warper::segment`] with `cost` and `runner_up` as computed, on the data scaled to
+    /// `[1, 2)`: the same segments and confidences, and nothing to leave float64's range.
+    pub fn segment_unscaled(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<Vec<WarpSegment>> {
+        Ok(self.chain(demo, templates, classes)?.0)
+    }
+
+    /// The chain with its costs `2^-k` times those at the input's scale.
+    pub(crate) fn chain(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<(Vec<WarpSegment>, i32)> {
         self.check_memory(demo.dim(), templates, classes, 0)?;
-        let n_classes = check(demo, templates, classes)?;
+        let (n_classes, largest) = check(demo, templates, classes)?;
         check_order(self.occurrence, self.order.as_deref(), n_classes)?;
         let s = if self.stride == 0 {
             auto_stride(templates)
         } else {
             self.stride
         };
-        let x = block_mean(demo, s);
-        let ys: Vec<Array2<f64>> = templates.iter().map(|y| block_mean(*y, s)).collect();
+        let unit = Scaler::to_unit(largest);
+        let x = block_mean_scaled(demo, s, unit);
+        let ys: Vec<Array2<f64>> = templates
+            .iter()
+            .map(|y| block_mean_scaled(*y, s, unit))
+            .collect();
         let yv: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
         let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
+        let cancel = &self.cancel;
         let found = match (&self.order, self.occurrence) {
-            (Some(order), occurrence) => {
-                Chain::ordered(occurrence, &yv, classes, order).run(x.view())
+            (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
+                .polling(cancel)
+                .run(x.view()),
+            (None, Occurrence::Repeat) => Chain::of(Occurrence::Repeat, &yv, classes, n_classes)
+                .polling(cancel)
+                .run(x.view()),
+            (None, occurrence) if exact => Chain::of(occurrence, &yv, classes, n_classes)
+                .polling(cancel)
+                .run(x.view()),
+            (None, occurrence) => {
+                relax::search(occurrence, x.view(), &yv, classes, n_classes, cancel)
             }
-            (None, Occurrence::Repeat) => {
-                Chain::of(Occurrence::Repeat, &yv, classes, n_classes).run(x.view())
-            }
-            (None, occurrence) if exact => {
-                Chain::of(occurrence, &yv, classes, n_classes).run(x.view())
-            }
-            (None, occurrence) => relax::search(occurrence, x.view(), &yv, classes, n_classes),
-        }
-        .ok_or_else(|| no_alignment(demo.nrows(), s))?;
+        };
+        cancel.check()?;
+        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s))?;
         let t = demo.nrows();
-        Ok(found
+        let segs: Vec<WarpSegment> = found
             .into_iter()
             .map(|(template, a, b, cost)| {
                 let others: Vec<_> = (0..yv.len())
@@ -244,7 +340,7 @@ impl Warper {
                     .map(|j| yv[j])
                     .collect();
                 let runner_up = if self.runner_up {
-                    best_single(x.slice(ndarray::s![a..b, ..]), &others)
+                    best_single(x.slice(ndarray::s![a..b, ..]), &others, cancel)
                 } else {
                     f64::NAN
                 };
@@ -257,8 +353,36 @@ impl Warper {
                     runner_up,
                 }
             })
-            .collect())
+            .collect();
+        cancel.check()?;
+        Ok((segs, -2 * unit.k()))
     }
+}
+
+/// The costs of `segs` times `2^k`, exactly, or [`Error::WarpCostRange`].
+pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegment>> {
+    if k == 0 {
+        return Ok(segs);
+    }
+    let back = |v: f64| {
+        if v.is_finite() {
+            ldexp_exact(v, k).ok_or(Error::WarpCostRange {
+                too_large: k > 0,
+                exponent: crate::scale::exponent(v) + k,
+            })
+        } else {
+            Ok(v) // inf: no other class fits; NaN: not computed
+        }
+    };
+    segs.into_iter()
+        .map(|s| {
+            Ok(WarpSegment {
+                cost: back(s.cost)?,
+                runner_up: back(s.runner_up)?,
+                ..s
+            })
+        })
+        .collect()
 }
 
 fn no_alignment(t: usize, s: usize) -> Error {
@@ -316,8 +440,12 @@ fn check_order(occurrence: Occurrence, order: Option<&[usize]>, n_classes: usize
     Ok(())
 }
 
-/// Shapes, classes and values; returns the number of classes.
-fn check(demo: ArrayView2<f64>, templates: &[ArrayView2<f64>], classes: &[usize]) -> Result<usize> {
+/// Shapes, classes and values; returns the number of classes and the largest `|value|`.
+fn check(
+    demo: ArrayView2<f64>,
+    templates: &[ArrayView2<f64>],
+    classes: &[usize],
+) -> Result<(usize, f64)> {
     let (t, d) = demo.dim();
     if t == 0 {
         return Err(Error::EmptyDemo);
@@ -359,19 +487,12 @@ fn check(demo: ArrayView2<f64>, templates: &[ArrayView2<f64>], classes: &[usize]
         )));
     }
     // The finiteness scans also give the largest |value|: no second pass over the data.
-    let demo_stats = finite(demo, Input::Demo)?;
+    let demo_stats = crate::check::finite(demo, Input::Demo)?;
     let largest = check_subtask_values(templates)?
         .iter()
         .fold(demo_stats.max_abs, |m, s| m.max(s.max_abs));
-    // Every chain cost is at most (samples) x d x (2 max|value|)^2: it must stay finite.
-    let samples = (t + templates.iter().map(|y| y.nrows()).sum::<usize>()) as f64;
-    if !(samples * d as f64 * (2.0 * largest).powi(2)).is_finite() {
-        return Err(Error::ShapeMismatch(format!(
-            "values up to {largest:e} overflow the warping cost (a sum of squared distances in \
-             float64); rescale the data, e.g. to metres"
-        )));
-    }
-    Ok(n_classes)
+    // Scaled to [1, 2), every chain cost is at most (samples) x d x 16: always finite.
+    Ok((n_classes, largest))
 }
 
 #[cfg(test)]
@@ -455,7 +576,11 @@ mod tests {
             .unwrap();
         for s in &segs {
             let y = if s.template == 0 { &a } else { &b };
-            let direct = best_single(demo.slice(ndarray::s![s.start..s.stop, ..]), &[y.view()]);
+            let direct = best_single(
+                demo.slice(ndarray::s![s.start..s.stop, ..]),
+                &[y.view()],
+                &Cancel::never(),
+            );
             assert!(
                 (direct - s.cost).abs() <= 1e-12 * direct.max(1.0),
                 "{direct} {}",
@@ -698,7 +823,10 @@ mod tests {
                     .segment(demo.view(), &views, &classes)
                     .unwrap();
                 assert!(one.len() == 1 && one[0].class == 2);
-                assert!(close(one[0].cost, best_single(demo.view(), &[views[2]])));
+                assert!(close(
+                    one[0].cost,
+                    best_single(demo.view(), &[views[2]], &Cancel::never())
+                ));
             }
         }
     }

@@ -21,11 +21,13 @@ use std::ops::Range;
 
 use ndarray::{s, Array2, ArrayView2};
 
-use crate::error::Result;
-use crate::features::{invariant, Features};
+use crate::cancel::Cancel;
+use crate::error::{Error, Result};
+use crate::features::{invariant_scaled, Features};
+use crate::scale::{largest_abs, Scaler};
 use crate::warp::{
-    auto_stride, best_single, block_mean, prefix_costs, Occurrence, WarpSegment, Warper,
-    MAX_ONCE_CLASSES,
+    auto_stride, best_single, block_mean_scaled, prefix_costs, scale_costs, Occurrence,
+    WarpSegment, Warper, MAX_ONCE_CLASSES,
 };
 
 /// Multiples of the automatic stride whose majority decides the order (chosen on the
@@ -71,81 +73,93 @@ impl Default for WarpSegmenter {
 /// Why a window of one automatic block: beyond it the chain at the finer resolution is the
 /// near tie that moved whole boundaries (module docs); within it the finer stride is what
 /// it was asked for, the boundary's place to a few samples.
-fn refine(
-    segs: &mut [WarpSegment],
-    x: ArrayView2<f64>,
-    ys: &[ArrayView2<f64>],
-    classes: &[usize],
+struct Fine<'a> {
+    x: ArrayView2<'a, f64>,
+    ys: &'a [ArrayView2<'a, f64>],
+    classes: &'a [usize],
+    /// The finer stride.
     s: usize,
-    s0: usize,
-    runner_up: bool,
-) {
-    let fine: Vec<Array2<f64>> = ys.iter().map(|y| block_mean(*y, s)).collect();
-    let of_class = |class: usize, reversed: bool| -> Vec<ArrayView2<f64>> {
-        (0..fine.len())
-            .filter(|&j| classes[j] == class)
-            .map(|j| match reversed {
-                false => fine[j].view(),
-                true => fine[j].slice(s![..;-1, ..]),
-            })
-            .collect()
-    };
-    for k in 1..segs.len() {
-        let (a, b, z) = (segs[k - 1].start, segs[k].start, segs[k].stop);
-        // frames of x[a..z] at stride s; the boundary after frame i - 1 is sample a + i s,
-        // and the steps run the same backwards, so one pass each way prices every i
-        let frames = block_mean(x.slice(s![a..z, ..]), s);
-        let n = frames.nrows();
-        let first = (b.saturating_sub(s0).max(a) - a).div_ceil(s).max(1);
-        let last = (((b + s0).min(z) - a) / s).min(n - 1);
-        if first > last {
-            continue;
-        }
-        let left = prefix_costs(
-            frames.slice(s![..last, ..]),
-            &of_class(segs[k - 1].class, false),
-        );
-        let right = prefix_costs(
-            frames.slice(s![first..;-1, ..]),
-            &of_class(segs[k].class, true),
-        );
-        // of equal costs the boundary nearest the automatic one
-        let best = (first..=last)
-            .map(|i| {
-                (
-                    left[i - 1] + right[n - 1 - i],
-                    (a + i * s).abs_diff(b),
-                    a + i * s,
-                )
-            })
-            .filter(|c| c.0.is_finite())
-            .min_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
-        if let Some((_, _, cand)) = best {
-            segs[k - 1].stop = cand;
-            segs[k].start = cand;
-        }
-    }
-    for seg in segs.iter_mut() {
-        let xb = block_mean(x.slice(s![seg.start..seg.stop, ..]), s);
-        let (template, cost) = (0..fine.len())
-            .filter(|&j| classes[j] == seg.class)
-            .map(|j| (j, best_single(xb.view(), &[fine[j].view()])))
-            .fold(
-                (seg.template, f64::INFINITY),
-                |m, c| if c.1 < m.1 { c } else { m },
-            );
-        if cost.is_finite() {
-            (seg.template, seg.cost) = (template, cost);
-        }
-        seg.runner_up = if !runner_up {
-            f64::NAN
-        } else {
-            let others: Vec<_> = (0..fine.len())
-                .filter(|&j| classes[j] != seg.class)
-                .map(|j| fine[j].view())
-                .collect();
-            best_single(xb.view(), &others)
+    /// The scale the chain was computed at (so the costs are comparable with its own).
+    unit: Scaler,
+    cancel: &'a Cancel,
+}
+
+impl Fine<'_> {
+    fn refine(&self, segs: &mut [WarpSegment], s0: usize, runner_up: bool) {
+        let (x, classes, s, cancel) = (self.x, self.classes, self.s, self.cancel);
+        let fine: Vec<Array2<f64>> = self
+            .ys
+            .iter()
+            .map(|y| block_mean_scaled(*y, s, self.unit))
+            .collect();
+        let of_class = |class: usize, reversed: bool| -> Vec<ArrayView2<f64>> {
+            (0..fine.len())
+                .filter(|&j| classes[j] == class)
+                .map(|j| match reversed {
+                    false => fine[j].view(),
+                    true => fine[j].slice(s![..;-1, ..]),
+                })
+                .collect()
         };
+        for k in 1..segs.len() {
+            let (a, b, z) = (segs[k - 1].start, segs[k].start, segs[k].stop);
+            // frames of x[a..z] at stride s; the boundary after frame i - 1 is sample a + i s,
+            // and the steps run the same backwards, so one pass each way prices every i
+            let frames = block_mean_scaled(x.slice(s![a..z, ..]), s, self.unit);
+            let n = frames.nrows();
+            let first = (b.saturating_sub(s0).max(a) - a).div_ceil(s).max(1);
+            let last = (((b + s0).min(z) - a) / s).min(n - 1);
+            if first > last || cancel.is_cancelled() {
+                continue;
+            }
+            let left = prefix_costs(
+                frames.slice(s![..last, ..]),
+                &of_class(segs[k - 1].class, false),
+                cancel,
+            );
+            let right = prefix_costs(
+                frames.slice(s![first..;-1, ..]),
+                &of_class(segs[k].class, true),
+                cancel,
+            );
+            // of equal costs the boundary nearest the automatic one
+            let best = (first..=last)
+                .map(|i| {
+                    (
+                        left[i - 1] + right[n - 1 - i],
+                        (a + i * s).abs_diff(b),
+                        a + i * s,
+                    )
+                })
+                .filter(|c| c.0.is_finite())
+                .min_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+            if let Some((_, _, cand)) = best {
+                segs[k - 1].stop = cand;
+                segs[k].start = cand;
+            }
+        }
+        for seg in segs.iter_mut() {
+            let xb = block_mean_scaled(x.slice(s![seg.start..seg.stop, ..]), s, self.unit);
+            let (template, cost) = (0..fine.len())
+                .filter(|&j| classes[j] == seg.class)
+                .map(|j| (j, best_single(xb.view(), &[fine[j].view()], cancel)))
+                .fold(
+                    (seg.template, f64::INFINITY),
+                    |m, c| if c.1 < m.1 { c } else { m },
+                );
+            if cost.is_finite() {
+                (seg.template, seg.cost) = (template, cost);
+            }
+            seg.runner_up = if !runner_up {
+                f64::NAN
+            } else {
+                let others: Vec<_> = (0..fine.len())
+                    .filter(|&j| classes[j] != seg.class)
+                    .map(|j| fine[j].view())
+                    .collect();
+                best_single(xb.view(), &others, cancel)
+            };
+        }
     }
 }
 
@@ -163,41 +177,71 @@ fn round_half_even(v: f64) -> usize {
 impl WarpSegmenter {
     /// Explains `demo` as a chain of `templates` (class `classes[i]`), as [`Warper::segment`]
     /// does, on the default features and with the voted order.
+    ///
+    /// The same segments for the inputs times any power of two (the features are formed
+    /// from the inputs scaled to `[1, 2)`); the costs are those of the features as compared
+    /// (with several channels unitless, else in the input's units squared), and
+    /// [`crate::Error::WarpCostRange`] where one cannot be represented
+    /// ([`WarpSegmenter::segment_unscaled`] does not scale them back).
     pub fn segment(
         &self,
         demo: ArrayView2<f64>,
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
-        // before anything is read: the features are a float64 copy of every input
-        let copies: u128 = (demo.nrows() + templates.iter().map(|y| y.nrows()).sum::<usize>())
-            as u128
-            * demo.ncols() as u128
-            * 8;
-        let extra = if self.features == Features::Auto {
-            copies
-        } else {
-            0
-        };
-        self.warper
-            .check_memory(demo.dim(), templates, classes, extra)?;
+        let (segs, k) = self.chain(demo, templates, classes)?;
+        scale_costs(segs, k)
+    }
+
+    /// [`WarpSegmenter::segment`] with `cost` and `runner_up` as computed (at the scale the
+    /// computation chose): the same segments and confidences, and nothing that can leave
+    /// float64's range.
+    pub fn segment_unscaled(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<Vec<WarpSegment>> {
+        Ok(self.chain(demo, templates, classes)?.0)
+    }
+
+    /// The chain with its costs `2^-k` times those [`WarpSegmenter::segment`] returns.
+    fn chain(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<(Vec<WarpSegment>, i32)> {
+        // before anything is read
+        let bytes = self.working_bytes(demo.dim(), templates, classes);
+        let limit = self
+            .warper
+            .memory_limit
+            .unwrap_or(isize::MAX as u128)
+            .min(isize::MAX as u128);
+        if bytes > limit {
+            return Err(Error::WarpTooLarge { bytes, limit });
+        }
         let transformed = (self.features == Features::Auto && self.shapes_agree(demo, templates))
-            .then(|| invariant(demo, templates, &self.channels));
-        let (x, ys): (ArrayView2<f64>, Vec<ArrayView2<f64>>) = match &transformed {
-            Some((x, ys, _)) => (x.view(), ys.iter().map(|y| y.view()).collect()),
-            None => (demo, templates.to_vec()),
+            .then(|| {
+                let largest = largest_abs(std::iter::once(demo).chain(templates.iter().copied()));
+                let unit = Scaler::to_unit(largest);
+                let (x, ys, _, unitless) = invariant_scaled(demo, templates, &self.channels, unit);
+                // the costs of one channel's features are in the scaled input's units
+                (x, ys, if unitless { 0 } else { -2 * unit.k() })
+            });
+        let (x, ys, k): (ArrayView2<f64>, Vec<ArrayView2<f64>>, i32) = match &transformed {
+            Some((x, ys, k)) => (x.view(), ys.iter().map(|y| y.view()).collect(), *k),
+            None => (demo, templates.to_vec(), 0),
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let mut warper = self.warper.clone();
-        let voted = warper.order.is_none()
-            && self.vote
-            && warper.occurrence != Occurrence::Repeat
-            && n_classes <= MAX_ONCE_CLASSES
-            && !ys.is_empty();
+        let voted = self.votes(n_classes) && !ys.is_empty();
         if !voted {
-            return warper.segment(x, &ys, classes);
+            let (segs, k_chain) = warper.chain(x, &ys, classes)?;
+            return Ok((segs, k + k_chain));
         }
-        warper.order = self.voted_order(x, &ys, classes);
+        warper.order = self.voted_order(x, &ys, classes)?;
         let s0 = auto_stride(&ys);
         let asked = if warper.stride == 0 {
             s0
@@ -205,11 +249,71 @@ impl WarpSegmenter {
             warper.stride
         };
         warper.stride = s0;
-        let mut segs = warper.segment(x, &ys, classes)?;
+        let (mut segs, k_chain) = warper.chain(x, &ys, classes)?;
         if asked < s0 {
-            refine(&mut segs, x, &ys, classes, asked, s0, warper.runner_up);
+            let fine = Fine {
+                x,
+                ys: &ys,
+                classes,
+                s: asked,
+                unit: Scaler::to_unit(largest_abs(std::iter::once(x).chain(ys.iter().copied()))),
+                cancel: &warper.cancel,
+            };
+            fine.refine(&mut segs, s0, warper.runner_up);
+            warper.cancel.check()?;
         }
-        Ok(segs)
+        Ok((segs, k + k_chain))
+    }
+
+    /// The bytes [`WarpSegmenter::segment`] allocates for a demonstration of `dims`, from
+    /// the shapes alone: the features (`8 (T + Σt_i) d` with [`Features::Auto`]) and the
+    /// largest of the passes' [`Warper::working_bytes`]: the vote's (the order unknown, at
+    /// [`VOTE_RESOLUTIONS`] times the automatic stride) and the chain's (at the stride asked
+    /// for, in the voted order: `C + 1` states).
+    pub fn working_bytes(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> u128 {
+        let rows = dims.0 as u128 + templates.iter().map(|y| y.nrows() as u128).sum::<u128>();
+        let features = match self.features {
+            Features::Auto => 8 * rows * dims.1 as u128,
+            Features::Raw => 0,
+        };
+        let n_classes = classes.iter().max().map_or(0, |c| c + 1);
+        let w = &self.warper;
+        if !self.votes(n_classes) {
+            return features + w.working_bytes(dims, templates, classes);
+        }
+        let s0 = auto_stride(templates);
+        let vote = VOTE_RESOLUTIONS
+            .iter()
+            .map(|&k| {
+                Warper {
+                    stride: round_half_even(s0 as f64 * k),
+                    order: None,
+                    ..w.clone()
+                }
+                .working_bytes(dims, templates, classes)
+            })
+            .max()
+            .unwrap_or(0);
+        let chain = Warper {
+            order: Some((0..n_classes).collect()),
+            ..w.clone()
+        }
+        .working_bytes(dims, templates, classes);
+        features + vote.max(chain)
+    }
+
+    /// Whether the order is voted on (not given, not `Repeat`, at most
+    /// [`MAX_ONCE_CLASSES`] classes).
+    fn votes(&self, n_classes: usize) -> bool {
+        self.warper.order.is_none()
+            && self.vote
+            && self.warper.occurrence != Occurrence::Repeat
+            && (1..=MAX_ONCE_CLASSES).contains(&n_classes)
     }
 
     /// Whether the features can be formed; otherwise the engine's checks name the problem.
@@ -226,7 +330,7 @@ impl WarpSegmenter {
         x: ArrayView2<f64>,
         ys: &[ArrayView2<f64>],
         classes: &[usize],
-    ) -> Option<Vec<usize>> {
+    ) -> Result<Option<Vec<usize>>> {
         let s0 = auto_stride(ys);
         let mut votes: Vec<(Vec<usize>, usize)> = Vec::new();
         let mut finest = None;
@@ -237,8 +341,10 @@ impl WarpSegmenter {
                 runner_up: false,
                 ..self.warper.clone()
             };
-            let Ok(segs) = w.segment(x, ys, classes) else {
-                continue; // too coarse for this demonstration: no vote
+            let segs = match w.segment_unscaled(x, ys, classes) {
+                Ok(segs) => segs,
+                Err(Error::Interrupted) => return Err(Error::Interrupted),
+                Err(_) => continue, // too coarse for this demonstration: no vote
             };
             let key: Vec<usize> = segs.iter().map(|s| s.class).collect();
             let count = match votes.iter_mut().find(|(o, _)| *o == key) {
@@ -252,24 +358,27 @@ impl WarpSegmenter {
                 }
             };
             if count > VOTE_RESOLUTIONS.len() / 2 {
-                return Some(key); // a majority already
+                return Ok(Some(key)); // a majority already
             }
             finest = Some(key);
         }
-        let finest = finest?;
-        let best = votes.iter().map(|(_, n)| *n).max()?;
-        votes
+        let Some(finest) = finest else {
+            return Ok(None);
+        };
+        let best = votes.iter().map(|(_, n)| *n).max().unwrap_or(0);
+        Ok(votes
             .into_iter()
             .filter(|(_, n)| *n == best)
             .map(|(o, _)| o)
             .find(|o| *o == finest)
-            .or(Some(finest))
+            .or(Some(finest)))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::warp::block_mean;
     use ndarray::{concatenate, Array2, Axis};
 
     fn ramp(from: [f64; 2], to: [f64; 2], n: usize) -> Array2<f64> {
@@ -356,7 +465,11 @@ mod tests {
         }
         let cost = |class: usize, a: usize, b: usize, s: usize| {
             let y = block_mean(tv[class], s);
-            best_single(block_mean(demo.slice(s![a..b, ..]), s).view(), &[y.view()])
+            best_single(
+                block_mean(demo.slice(s![a..b, ..]), s).view(),
+                &[y.view()],
+                &Cancel::never(),
+            )
         };
         for s in [1, 2, 3] {
             let fine = at(s);
