@@ -991,7 +991,10 @@ impl Chain {
                 &before,
                 &lower,
             );
-            segs.push((self.rows[r].template, a, k, end_cost[e] - before(a)));
+            // A sum of squared distances: the difference of the two rounded sums can come
+            // out below zero by rounding (values of very different sizes), never the cost.
+            let cost = (end_cost[e] - before(a)).max(0.0);
+            segs.push((self.rows[r].template, a, k, cost));
             state = match a {
                 _ if !self.prefix => from,
                 0 => 0,

@@ -175,3 +175,37 @@ fn the_warp_gives_the_same_chain_at_every_power_of_two() {
         }
     }
 }
+
+/// Values of very different sizes (1.6e16 among values near 1): a segment's cost, the
+/// difference of two rounded chain costs, came out negative (-5.4e16) and its confidence
+/// above 1 (found by `tests/fuzz.rs`). Costs are sums of squares: never below zero.
+#[test]
+fn costs_of_values_of_very_different_sizes_are_not_negative() {
+    let mut x = Array2::<f64>::zeros((17, 1));
+    x[[12, 0]] = 6.407567890718974;
+    let y0 = Array2::<f64>::zeros((3, 1));
+    let y1 = ndarray::array![[-1.557252189083339e16], [0.0]];
+    let y2 = Array2::from_shape_vec(
+        (18, 1),
+        vec![
+            1.0, -1.0, -4.6266, -9.7540, 2.0, 7.0751, 1.7151, 3.0681, -5.5729, 1.4073, -5.2881,
+            8.2924, 3.6230, 7.0300, 0.0, -3.0, 4.8552, 5.4874,
+        ],
+    )
+    .unwrap();
+    let ys = [y0.view(), y1.view(), y2.view()];
+    for order in [None, Some(vec![2, 1, 0])] {
+        let w = Warper {
+            occurrence: Occurrence::Once,
+            stride: 2,
+            order,
+            ..Warper::default()
+        };
+        for s in w.segment(x.view(), &ys, &[0, 1, 2]).unwrap() {
+            assert!(
+                s.cost >= 0.0 && (0.0..=1.0).contains(&s.confidence()),
+                "{s:?}"
+            );
+        }
+    }
+}
