@@ -4,6 +4,7 @@
 
 use ndarray::ArrayView2;
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 
 /// How often each class may occur in the chain.
@@ -201,6 +202,9 @@ pub(super) struct Chain {
     /// A row leaving state `from` is entered from the best chain ending in any state
     /// `<= from` (a running minimum over the states: a known order with skips).
     prefix: bool,
+    /// Polled between samples; once cancelled the passes stop early (their results are
+    /// then meaningless, and the caller returns [`Error::Interrupted`]).
+    cancel: Cancel,
 }
 
 impl Chain {
@@ -233,7 +237,14 @@ impl Chain {
             states,
             accept,
             prefix: false,
+            cancel: Cancel::never(),
         }
+    }
+
+    /// The chain, stopping early once `cancel` is cancelled.
+    pub(super) fn polling(mut self, cancel: &Cancel) -> Self {
+        self.cancel = cancel.clone();
+        self
     }
 
     /// Any sequence of the templates allowed by `occurrence`.
@@ -320,15 +331,22 @@ impl Chain {
             })
     }
 
-    /// Per sample and state, the least end cost over the states `<= ` it.
-    fn running_min(&self, end_cost: &[f64]) -> Vec<f64> {
-        let mut pre = end_cost.to_vec();
-        for k in pre.chunks_mut(self.states) {
-            for q in 1..k.len() {
-                k[q] = k[q].min(k[q - 1]);
+    /// Per sample and state, the least end cost over the states `<= ` it (`None` once
+    /// cancelled).
+    fn running_min(&self, end_cost: &[f64]) -> Option<Vec<f64>> {
+        let mut pre = Vec::with_capacity(end_cost.len());
+        let every = Cancel::every(self.states);
+        for (i, k) in end_cost.chunks(self.states).enumerate() {
+            if i % every == 0 && self.cancel.is_cancelled() {
+                return None;
             }
+            let mut m = f64::INFINITY;
+            pre.extend(k.iter().map(|&e| {
+                m = m.min(e);
+                m
+            }));
         }
-        pre
+        Some(pre)
     }
 
     /// The cost of the best chain over `x` (`inf` if none reaches the end).
@@ -336,6 +354,9 @@ impl Chain {
         let x = x.as_standard_layout();
         let xs = x.as_slice().expect("standard layout");
         let (end_cost, _) = self.forward(xs, x.ncols());
+        if self.cancel.is_cancelled() {
+            return f64::INFINITY; // the pass stopped early; the caller reports it
+        }
         self.best_accept(&end_cost, x.nrows()).1
     }
 
@@ -368,12 +389,20 @@ impl Chain {
         let inf = f64::INFINITY;
         let (mut cost, mut next) = (vec![inf; cells], vec![inf; cells]);
         let mut dist = vec![0.0; self.frames.columns[0].len()];
-        let mut end_cost = vec![inf; t * states];
-        let mut end_row = vec![usize::MAX; t * states];
+        // Grown sample by sample (reserved, not filled, up front): their pages, up to
+        // gigabytes, are touched as the pass goes, between polls of `cancel`.
+        let mut end_cost = Vec::with_capacity(t * states);
+        let mut end_row = Vec::with_capacity(t * states);
         let mut alive = vec![false; self.rows.len()];
         // The running minimum of the previous sample's end costs (prefix chains only).
         let mut pre = vec![inf; if self.prefix { states } else { 0 }];
+        let every = Cancel::every(cells + dist.len());
         for k in 0..t {
+            if k % every == 0 && self.cancel.is_cancelled() {
+                break; // `end_cost` is short: callers check `cancel` before using it
+            }
+            end_cost.resize((k + 1) * states, inf);
+            end_row.resize((k + 1) * states, usize::MAX);
             self.frames.distances(&xs[k * d..(k + 1) * d], &mut dist);
             if self.prefix && k > 0 {
                 let prev = &end_cost[(k - 1) * states..k * states];
@@ -419,32 +448,43 @@ impl Chain {
         let xs = x.as_slice().expect("standard layout");
         let (t, d, states) = (x.nrows(), x.ncols(), self.states);
         let (end_cost, end_row) = self.forward(xs, d);
+        if self.cancel.is_cancelled() {
+            return None; // the pass stopped early: nothing to trace back
+        }
         let inf = f64::INFINITY;
         // What a row leaving state f is entered from: that state's end cost, or for prefix
         // chains the running minimum over the states <= f.
         let pre = if self.prefix {
-            self.running_min(&end_cost)
+            self.running_min(&end_cost)?
         } else {
             Vec::new()
         };
         let source = if self.prefix { &pre } else { &end_cost };
         // floor[a * states + f]: the least cost of a chain in state f ending before sample a
         // (0 for the empty chain): a lower bound of `before(a')` for every a' <= a.
-        let mut floor = vec![inf; (t + 1) * states];
+        let mut floor = Vec::with_capacity((t + 1) * states);
+        floor.resize(states, inf);
         floor[0] = 0.0;
         if self.prefix {
-            floor[..states].fill(0.0);
+            floor.fill(0.0);
         }
+        let every = Cancel::every(states);
         for a in 1..=t {
+            if a % every == 0 && self.cancel.is_cancelled() {
+                return None;
+            }
             for f in 0..states {
-                floor[a * states + f] =
-                    floor[(a - 1) * states + f].min(source[(a - 1) * states + f]);
+                let v = floor[(a - 1) * states + f].min(source[(a - 1) * states + f]);
+                floor.push(v);
             }
         }
         // Back-track from the best accepting state at the last sample.
         let mut segs = Vec::new();
         let (mut k, mut state) = (t, self.best_accept(&end_cost, t).0);
         while k > 0 {
+            if self.cancel.is_cancelled() {
+                return None;
+            }
             let e = (k - 1) * states + state;
             let r = end_row[e];
             if r == usize::MAX {
@@ -468,7 +508,10 @@ impl Chain {
                 &before,
                 &lower,
             );
-            segs.push((self.rows[r].template, a, k, end_cost[e] - before(a)));
+            // A sum of squared distances: the difference of the two rounded sums can come
+            // out below zero by rounding (values of very different sizes), never the cost.
+            let cost = (end_cost[e] - before(a)).max(0.0);
+            segs.push((self.rows[r].template, a, k, cost));
             state = match a {
                 _ if !self.prefix => from,
                 0 => 0,
@@ -512,7 +555,11 @@ impl Chain {
         let (mut rev, mut nxt) = (vec![inf; len + 2], vec![inf; len + 2]);
         let mut dist = vec![0.0; len];
         let (mut best, mut start) = (inf, last);
+        let every = Cancel::every(3 * len);
         for a in (0..=last).rev() {
+            if (last - a) % every == every - 1 && self.cancel.is_cancelled() {
+                return start;
+            }
             self.frames
                 .distances_of(j, &xs[a * d..(a + 1) * d], &mut dist);
             if a == last {
@@ -539,21 +586,30 @@ impl Chain {
 }
 
 /// Per frame `i` of `x`, the least cost of warping one of `ys` onto all of `x[..=i]`
-/// (`inf` where none fits): every prefix's [`best_single`] in one pass.
-pub(crate) fn prefix_costs(x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> Vec<f64> {
+/// (`inf` where none fits, or where `cancel` stopped the pass): every prefix's
+/// [`best_single`] in one pass.
+pub(crate) fn prefix_costs(
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    cancel: &Cancel,
+) -> Vec<f64> {
+    let mut out = vec![f64::INFINITY; x.nrows()];
     if ys.is_empty() || x.nrows() == 0 {
-        return vec![f64::INFINITY; x.nrows()];
+        return out;
     }
-    let chain = Chain::single(ys);
+    let chain = Chain::single(ys).polling(cancel);
     let x = x.as_standard_layout();
     let (end_cost, _) = chain.forward(x.as_slice().expect("standard layout"), x.ncols());
-    end_cost.chunks(chain.states).map(|c| c[1]).collect()
+    for (o, c) in out.iter_mut().zip(end_cost.chunks(chain.states)) {
+        *o = c[1];
+    }
+    out
 }
 
 /// The least cost of warping one of `ys` onto all of `x`; `inf` if none fits.
-pub(crate) fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>]) -> f64 {
+pub(crate) fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>], cancel: &Cancel) -> f64 {
     if ys.is_empty() || x.nrows() == 0 {
         return f64::INFINITY;
     }
-    Chain::single(ys).cost(x)
+    Chain::single(ys).polling(cancel).cost(x)
 }
