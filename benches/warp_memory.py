@@ -3,8 +3,8 @@ against the measured peak (issue 17).
 
 Picks the longest demonstration whose default call (``pfcs.segment(x, subs)``: the
 features, the vote, the chain in the voted order) the formula puts at ``--gib`` GiB (by
-default the machine's memory, the limit a call is checked against: the largest case the
-formula allows here), runs it in a fresh process and reports the peak resident memory the
+default the memory available now, less the input and a margin, since a call is checked
+against what is available when it starts: the largest case the formula allows here), runs it in a fresh process and reports the peak resident memory the
 call added (``ru_maxrss`` after it, less before it; the input is made in place before) next
 to the formula's bytes plus the labels Python makes (``8 T``).
 
@@ -74,16 +74,23 @@ def largest(limit: int, d: int, c: int, length: int) -> int:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--gib", type=float, help="target of the formula in GiB (default: the machine's memory)")
+    ap.add_argument("--gib", type=float, help="target of the formula in GiB (default: the largest the memory available allows)")
     ap.add_argument("--classes", type=int, default=5)
     ap.add_argument("--length", type=int, default=60)
     ap.add_argument("--dims", type=int, default=3)
     ap.add_argument("--dry", action="store_true", help="only print T and the formula")
     a = ap.parse_args()
-    from pfcs.segment import _physical_memory
+    from pfcs.segment import _memory_limit
 
-    limit = int(a.gib * 2**30) if a.gib else _physical_memory()
-    t = largest(limit, a.dims, a.classes, a.length)
+    if a.gib:
+        limit = int(a.gib * 2**30)
+        t = largest(limit, a.dims, a.classes, a.length)
+    else:  # what is available now must also hold the input (8 T d), a Python process and a margin
+        room = int(0.97 * _memory_limit()) - (300 << 20)
+        t = largest(room, a.dims, a.classes, a.length)
+        while formula(t, a.dims, a.classes, a.length) + 8 * t * (1 + a.dims) > room:
+            t = int(t * 0.999)
+        limit = room
     need = formula(t, a.dims, a.classes, a.length)
     print(f"T = {t}: formula {need / 2**30:.2f} GiB + labels {8 * t / 2**30:.2f} GiB "
           f"(limit {limit / 2**30:.2f} GiB; input {8 * t * a.dims / 2**30:.2f} GiB besides)", flush=True)

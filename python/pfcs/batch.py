@@ -579,15 +579,15 @@ def _run_local(items, subs, metric, mode, method, load_options, preprocess, on_e
 
 def _sendable(name: str, demo: Any) -> np.ndarray:
     """The demonstration as the contiguous float64 array scattered to a worker; MemoryError
-    (before copying) where that copy would not fit in this machine's memory."""
-    from .segment import _physical_memory
+    (before copying) where that copy would not fit in the memory available."""
+    from .segment import _memory_limit
 
     X = as_matrix(demo, f"demonstration {name!r}")
-    limit = _physical_memory()
+    limit = _memory_limit()
     if not X.flags.c_contiguous and limit is not None and 8 * X.size > limit:
         raise MemoryError(
             f"demonstration {name!r} ({X.shape[0]} x {X.shape[1]}) needs a contiguous copy of {8 * X.size} bytes "
-            f"({8 * X.size / 2**30:.1f} GiB) to be sent to the cluster, more than this machine's memory "
+            f"({8 * X.size / 2**30:.1f} GiB) to be sent to the cluster, more than the memory available "
             f"({limit / 2**30:.1f} GiB); split it into pieces, or save it to a file the workers read"
         )
     return np.ascontiguousarray(X)

@@ -64,14 +64,14 @@ def _channel_array(name: str, value: Any, where: str) -> np.ndarray:
         raise ValueError(f"{where}channel {name!r} must be 2-D (T, d) with samples as rows, got shape {arr.shape}{hint}")
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ValueError(f"{where}channel {name!r} is empty (shape {arr.shape}); every channel needs at least one sample and one column")
-    from .segment import _physical_memory
+    from .segment import _memory_limit
 
-    limit = _physical_memory()
+    limit = _memory_limit()
     need = 9 * arr.size  # the float64 copy and the finiteness mask
     if limit is not None and need > limit:
         raise MemoryError(
             f"{where}channel {name!r} ({arr.shape[0]} samples x {arr.shape[1]} columns) needs {need} bytes "
-            f"({need / 2**30:.1f} GiB: a float64 copy and its finiteness check), more than this machine's memory "
+            f"({need / 2**30:.1f} GiB: a float64 copy and its finiteness check), more than the memory available "
             f"({limit / 2**30:.1f} GiB); split the demonstration into pieces and segment each"
         )
     out = np.array(arr, dtype=np.float64, order="C", copy=True)
@@ -467,10 +467,10 @@ def combine(demo: Any, subtasks: Any, *, scaled: bool = True) -> Tuple[Any, Any,
 def _check_memory(demo: "Demonstration", templates: List["Demonstration"], scaled: bool) -> None:
     """MemoryError, before anything is allocated, if laying the channels side by side (a
     float64 copy of every input; with scaling, one channel's quotient on top) needs more
-    than this machine's memory."""
-    from .segment import _physical_memory
+    than the memory available."""
+    from .segment import _memory_limit
 
-    limit = _physical_memory()
+    limit = _memory_limit()
     if limit is None:
         return
     width = sum(demo.dims.values())
@@ -480,8 +480,8 @@ def _check_memory(demo: "Demonstration", templates: List["Demonstration"], scale
     if need > limit:
         raise MemoryError(
             f"combining the channels needs {need} bytes ({need / 2**30:.1f} GiB: the demonstration's "
-            f"{width} columns side by side for {demo.n_samples} samples, float64), more than this machine's "
-            f"memory ({limit / 2**30:.1f} GiB); split the demonstration into pieces and segment each, or "
+            f"{width} columns side by side for {demo.n_samples} samples, float64), more than the memory "
+            f"available ({limit / 2**30:.1f} GiB); split the demonstration into pieces and segment each, or "
             "pass fewer channels"
         )
 

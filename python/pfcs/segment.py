@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Optional, Union
@@ -227,11 +228,52 @@ def _channels_input(demo: Any) -> bool:
 
 @functools.lru_cache(maxsize=1)
 def _physical_memory() -> Optional[int]:
-    """The machine's memory in bytes: the most a result may need (None where unknown)."""
+    """The machine's memory in bytes (None where unknown)."""
     try:
         return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (AttributeError, ValueError, OSError):  # not on every platform
         return None
+
+
+MEMINFO = "/proc/meminfo"
+CGROUP = "/sys/fs/cgroup"
+_AVAILABLE: list = [-1.0, None]  # (when read, bytes)
+
+
+def _read_available(meminfo: str = MEMINFO, cgroup: str = CGROUP) -> Optional[int]:
+    """What a call can still allocate without the kernel killing the process: Linux's
+    MemAvailable, lowered to the headroom of a cgroup v2 limit where one is set; None where
+    neither can be read."""
+    found = None
+    try:
+        with open(meminfo, "rb") as fh:
+            for line in fh:
+                if line.startswith(b"MemAvailable:"):
+                    found = int(line.split()[1]) * 1024
+                    break
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        with open(os.path.join(cgroup, "memory.max"), "rb") as fh:
+            cap = fh.read().strip()
+        if cap != b"max":
+            with open(os.path.join(cgroup, "memory.current"), "rb") as fh:
+                room = max(int(cap) - int(fh.read().strip()), 0)
+            found = room if found is None else min(found, room)
+    except (OSError, ValueError):
+        pass
+    return found
+
+
+def _memory_limit() -> Optional[int]:
+    """The most a result may need: the memory available now (``_read_available``), else the
+    machine's memory. Read again at most every half second: reading costs about 35 us, a
+    paper call on the table-setting task about 500."""
+    now = time.monotonic()
+    if now - _AVAILABLE[0] > 0.5:
+        _AVAILABLE[0], _AVAILABLE[1] = now, _read_available()
+    found = _AVAILABLE[1]
+    return found if found is not None else _physical_memory()
 
 
 def _choice(value: str, valid: tuple[str, ...], what: str) -> str:
@@ -352,7 +394,7 @@ def _segment(demo, subtasks, metric, mode, method, stride=None, order=None, feat
         raise ValueError("stride applies to metric='warp' only")
     if order is not None:
         raise ValueError("order applies to metric='warp' only")
-    labels, curves, runs = _pfcs.segment(x, ys, messages, metric, mode, method, _physical_memory())
+    labels, curves, runs = _pfcs.segment(x, ys, messages, metric, mode, method, _memory_limit())
     if owner != list(range(len(ys))):  # several demonstrations of a sub-task: map to it
         of = np.asarray(owner, dtype=np.int64)
         labels = np.where(labels >= 0, of[np.maximum(labels, 0)], -1)
@@ -437,7 +479,7 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, featu
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
     classes = None if order in (None, "exact") else _order_indices(order, names, mode)
     rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes, runner_up=costs,
-                      features=features, channels=channels, vote=order is None, memory_limit=_physical_memory(),
+                      features=features, channels=channels, vote=order is None, memory_limit=_memory_limit(),
                       costs=costs)
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
@@ -463,7 +505,7 @@ def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method
     metric = _choice(metric, PAPER_METRICS, "metric (similarity curves exist for the sliding-window metrics)")
     method = _choice(method, METHODS, "method")
     x, y = as_matrix(demo, "the demonstration"), as_matrix(template, "the sub-task")
-    return _pfcs.similarity(x, y, metric, method, _physical_memory())
+    return _pfcs.similarity(x, y, metric, method, _memory_limit())
 
 
 def labels(
@@ -505,7 +547,7 @@ def labels(
     method = _choice(method, METHODS, "method")
     x = as_matrix(demo, "the demonstration")
     names, ys, owner, named = _subtask_arrays(subtasks)
-    z = _pfcs.labels(x, ys, _template_names(names, owner, named), metric, mode, method, _physical_memory())
+    z = _pfcs.labels(x, ys, _template_names(names, owner, named), metric, mode, method, _memory_limit())
     if owner != list(range(len(ys))):
         of = np.asarray(owner, dtype=np.int64)
         z = np.where(z >= 0, of[np.maximum(z, 0)], -1)
