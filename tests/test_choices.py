@@ -33,8 +33,9 @@ def test_the_default_carries_over_to_recordings_it_was_not_chosen_on(results):
     assert min(100 * r.all_demos for r in rows) >= 95.0
     all_demos, one_demo = choices.held_out(rows)
     assert all_demos >= 97.0
-    # one demonstration per class (measured 82.7 held out; the target, 90, is open)
-    assert one_demo >= 78.0
+    # one demonstration per class: 86.6 held out on these 256 choices (90.1 on all 1024);
+    # 82.7 before the distance held joined the features
+    assert one_demo >= 85.0
     # the earlier default (raw positions) fails where objects moved: the reason for the change
     old_all, old_one = choices.held_out([results[OLD, t] for t in tasks])
     assert old_all < 75.0 and all_demos > old_all + 20

@@ -93,3 +93,42 @@ def test_features_choice_and_errors():
         bad = X.copy()
         bad[7, 1] = np.nan
         pfcs.segment(bad, templates)
+
+
+def _carry(n_carry, speed=0.004, grip=0.001, direction=(1.0, 0.5, 0.0)):
+    """Reach (40 samples), grasp, carry at `speed` for `n_carry` samples, release, retreat:
+    position (T, 3) and gripper aperture (T, 1)."""
+    d = np.asarray(direction) / np.linalg.norm(direction)
+    reach = np.outer(np.sin(np.linspace(0, np.pi, 40)) * 0.004, [0.0, 0.0, 1.0])
+    carry = np.outer(np.full(n_carry, speed), d)
+    retreat = np.outer(np.sin(np.linspace(0, np.pi, 20)) * 0.004, [0.0, 0.0, -1.0])
+    steps = np.vstack([reach, carry, retreat])
+    g = np.r_[np.full(40, 0.05), np.full(n_carry, grip), np.full(20, 0.05)][:, None]
+    return np.cumsum(steps, axis=0), g
+
+
+def test_how_far_a_held_object_travels_tells_sub_tasks_apart():
+    """Two sub-tasks with one motion and one grasp: one carries the object 0.16, the other
+    0.48 (its template recorded at 3/4 of the speed). A demonstration that carries 0.48 at the
+    short template's speed: changes alone prefer the short template (a warp stays on a
+    moving stretch as long as it likes, and its speed is the demonstration's); the distance
+    held tells them apart."""
+    short, long_ = _carry(40), _carry(160, speed=0.003)
+    subs = {"short": {"position": short[0] + 5.0, "gripper": short[1]},
+            "long": {"position": long_[0] - 2.0, "gripper": long_[1]}}
+    a, b = _carry(120), _carry(40)
+    one = {"position": a[0] + 0.7, "gripper": a[1]}
+    assert [x.name for x in pfcs.segment(one, subs).segments] == ["long"]  # changes alone: short
+    demo = {"position": np.r_[a[0], b[0] + a[0][-1]] + 0.7, "gripper": np.r_[a[1], b[1]]}
+    seg = pfcs.segment(demo, subs, mode="repeat")
+    assert [x.name for x in seg.segments] == ["long", "short"]  # changes alone: short, short
+    assert abs(seg.segments[1].start - 180) <= 8
+    # the features: one more column for the position, 0 while the gripper is open
+    x, ys, kinds = features.invariant(np.c_[demo["position"], demo["gripper"]],
+                                      [np.c_[v["position"], v["gripper"]] for v in subs.values()],
+                                      [slice(0, 3), slice(3, 4)])
+    assert kinds == (features.CHANGE, features.LEVEL) and x.shape[1] == 5
+    held = x[:, 3]
+    assert np.all(held[:41] == 0) and np.all(held[160:220] == 0) and held[159] > 0
+    p = demo["position"]
+    assert np.allclose(held[40:160] / held[159], np.linalg.norm(p[40:160] - p[40], axis=1) / np.linalg.norm(p[159] - p[40]))

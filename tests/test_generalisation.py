@@ -61,21 +61,23 @@ def test_the_order_does_not_flip_with_the_stride(shared_dir):
     # these strides swapped two sub-tasks (35-58%) before the order was voted on
     for s in (4, 21, 31, 34, 39):
         assert abs(acc(pfcs.segment(demo, subs, stride=s)) - auto) < 0.03, s
-    # the optimum at one stride alone still swaps them: the vote is what keeps the order
-    assert acc(pfcs.segment(demo, subs, stride=4, order="exact")) < 0.6
+    # the optimum at one stride alone still swaps them at 31, 34 and 39 (at 4 and 21 no
+    # longer, since the distance held joined the features): the vote keeps the order
+    assert acc(pfcs.segment(demo, subs, stride=31, order="exact")) < 0.6
 
 
 @pytest.mark.requires_shared
 def test_the_answer_does_not_move_with_the_stride(shared_dir):
     """Every stride 2..40 on a recording not chosen on (labels from the gripper): the same
     chain and boundaries within one automatic block, so within 2 points. A single warp in
-    the same order at stride 28 moved the napkin's start by ~450 samples (93.6% vs 98.5%):
-    the default keeps the automatic resolution's chain and only refines below it."""
+    the same order at stride 29 moves a boundary (94.8% vs 98.1%; before the distance held
+    joined the features, stride 28 on 1730997735 gave 93.6% vs 98.5%): the default keeps
+    the automatic resolution's chain and only refines below it."""
     from pfcs import evaluate, io
     from pfcs.experiments import gripper_labels
 
     data = io.load_table_setting(shared_dir / "data" / "table-setting")
-    task = "fetch_recorded_demo_1730997735"
+    task = "fetch_recorded_demo_1730997530"
     chans = ("position", "gripper_log")
     demo = data.channels(task, chans)
     subs = {c: [data.channels(s, chans) for s in sorted(data.subtasks_of(c))] for c in data.classes}
@@ -85,7 +87,7 @@ def test_the_answer_does_not_move_with_the_stride(shared_dir):
     auto, order = acc(base), [g.name for g in base.segments]
     s0 = min(y.n_samples for ys in subs.values() for y in ys) // 64  # the automatic stride
     assert auto > 0.97
-    assert acc(pfcs.segment(demo, subs, stride=28, order=order)) < auto - 0.03
+    assert acc(pfcs.segment(demo, subs, stride=29, order=order)) < auto - 0.03
     for s in range(2, 41):
         seg = pfcs.segment(demo, subs, stride=s)
         assert [g.name for g in seg.segments] == order, s

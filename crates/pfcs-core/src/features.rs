@@ -108,24 +108,7 @@ pub fn kind(templates: &[ArrayView2<f64>], cols: Range<usize>) -> Kind {
     let row = |y: &ArrayView2<f64>, r: usize| y.slice(s![r, cols.clone()]).to_vec();
     let starts: Vec<Vec<f64>> = ts.iter().map(|y| row(y, 0)).collect();
     let ends: Vec<Vec<f64>> = ts.iter().map(|y| row(y, y.nrows() - 1)).collect();
-    let extents = ts
-        .iter()
-        .map(|y| {
-            let part = y.slice(s![.., cols.clone()]);
-            part.columns()
-                .into_iter()
-                .map(|c| {
-                    let (lo, hi) = c
-                        .iter()
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                            (lo.min(v), hi.max(v))
-                        });
-                    (hi - lo) * (hi - lo)
-                })
-                .sum::<f64>()
-                .sqrt()
-        })
-        .collect();
+    let extents = ts.iter().map(|y| extent(y, &cols)).collect();
     let returns = starts
         .iter()
         .zip(&ends)
@@ -178,41 +161,29 @@ fn first_change(v: f64) -> f64 {
     }
 }
 
-/// Row `k`, column `c` of the channel as compared, the values times `f`: the value, or its
-/// change from row `k - 1` (row 0: zero, or NaN where the value is not finite).
-#[inline(always)]
-fn feature(x: &ArrayView2<f64>, k: usize, c: usize, change: bool, f: Scaler) -> f64 {
-    let v = f.apply(x[[k, c]]);
-    if !change {
-        v
-    } else if k == 0 {
-        first_change(v)
-    } else {
-        v - f.apply(x[[k - 1, c]])
-    }
-}
-
-/// Root mean square distance of the channel's pooled template rows (as compared) to their
-/// mean; 1 where that is 0 or not finite (the data gives no unit to measure it in; the
-/// inputs are then at the scale of `invariant_scaled`, so that 1 is a fixed power of two
+/// Root mean square distance of the pooled rows of `columns` (of the transformed templates,
+/// column `c` times `factor[c]`) to their mean; 1 where that is 0 or not finite (the data gives no unit to measure it in;
+/// the inputs are then at the scale of `invariant_scaled`, so that 1 is a fixed power of two
 /// times the largest input value, whatever the input's units).
-fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f64 {
+fn spread(templates: &[Array2<f64>], columns: Range<usize>, factor: &[f64]) -> f64 {
     let n: usize = templates.iter().map(|y| y.nrows()).sum();
     if n == 0 {
         return 1.0;
     }
     let mut total = 0.0;
-    for c in cols.clone() {
-        let sum = |y: &ArrayView2<f64>, f: &dyn Fn(f64) -> f64| {
-            (0..y.nrows())
-                .map(|k| f(feature(y, k, c, change, Scaler::new(0))))
-                .sum::<f64>()
-        };
-        let mean = templates.iter().map(|y| sum(y, &|v| v)).sum::<f64>() / n as f64;
+    for c in columns {
+        let f = factor[c];
+        let mean = templates.iter().map(|y| y.column(c).sum()).sum::<f64>() / n as f64;
         total += templates
             .iter()
-            .map(|y| sum(y, &|v| (v - mean) * (v - mean)))
-            .sum::<f64>();
+            .map(|y| {
+                y.column(c)
+                    .iter()
+                    .map(|v| (v - mean) * (v - mean))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            * (f * f);
     }
     let s = (total / n as f64).sqrt();
     if s > 0.0 && s.is_finite() {
@@ -222,12 +193,201 @@ fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f
     }
 }
 
+/// Where a [`Kind::Level`] channel rests (the mean of the templates' first and last rows)
+/// and how far from it counts as away: [`SAME_STATE`] of its median extent within a
+/// template, the tolerance that made it one state. A gripper is away from rest while it
+/// holds an object.
+struct Rest {
+    cols: Range<usize>,
+    at: Vec<f64>,
+    tolerance: f64,
+}
+
+impl Rest {
+    fn of(templates: &[ArrayView2<f64>], cols: Range<usize>) -> Self {
+        let ends: Vec<Vec<f64>> = templates
+            .iter()
+            .filter(|y| y.nrows() > 0)
+            .flat_map(|y| [0, y.nrows() - 1].map(|r| y.slice(s![r, cols.clone()]).to_vec()))
+            .collect();
+        let n = ends.len().max(1) as f64;
+        let at = (0..cols.len())
+            .map(|c| ends.iter().map(|r| r[c]).sum::<f64>() / n)
+            .collect();
+        Rest {
+            tolerance: SAME_STATE * median(templates.iter().map(|y| extent(y, &cols)).collect()),
+            cols,
+            at,
+        }
+    }
+
+    /// Whether a row (its values already scaled) is away from rest.
+    #[inline(always)]
+    fn away(&self, row: &[f64]) -> bool {
+        let d2: f64 = row[self.cols.clone()]
+            .iter()
+            .zip(&self.at)
+            .map(|(v, a)| (v - a) * (v - a))
+            .sum();
+        d2 > self.tolerance * self.tolerance
+    }
+}
+
+/// The norm of a channel's per-column range within one template.
+fn extent(y: &ArrayView2<f64>, cols: &Range<usize>) -> f64 {
+    y.slice(s![.., cols.clone()])
+        .columns()
+        .into_iter()
+        .map(|c| {
+            let (lo, hi) = c
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
+            (hi - lo) * (hi - lo)
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// One output column: a value, a change, or a channel's distance travelled while held.
+#[derive(Clone)]
+enum Column {
+    Value(usize),
+    Change(usize),
+    /// `|x_g(k) - x_g(onset)|` times the factor while some level channel is away from rest
+    /// (onset: where that stretch began), else 0: how far a held object has been carried.
+    Held(Range<usize>, f64),
+}
+
+/// The columns of every channel, the rests that define "held", and the divisor of each
+/// column.
+struct Plan {
+    columns: Vec<Column>,
+    rests: Vec<Rest>,
+    divide: Vec<f64>,
+}
+
+impl Plan {
+    /// Input `x` (times `f`) as the plan's columns, column by column (tight loops; the
+    /// output is row-major): the rows where a hold began first, then each column.
+    fn apply(&self, x: &ArrayView2<f64>, f: Scaler) -> Array2<f64> {
+        let (t, d) = x.dim();
+        let width = self.columns.len();
+        let x = x.as_standard_layout();
+        let xs = x.as_slice().expect("standard layout");
+        let v = |k: usize, c: usize| f.apply(xs[k * d + c]);
+        // per row: the row where the current hold began, or usize::MAX at rest
+        let onsets: Vec<usize> = if self.columns.iter().any(|c| matches!(c, Column::Held(..))) {
+            let mut row = vec![0.0; d];
+            let mut onset = usize::MAX;
+            (0..t)
+                .map(|k| {
+                    row.iter_mut().enumerate().for_each(|(c, r)| *r = v(k, c));
+                    onset = if !self.rests.iter().any(|r| r.away(&row)) {
+                        usize::MAX
+                    } else if onset == usize::MAX {
+                        k
+                    } else {
+                        onset
+                    };
+                    onset
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mut out = vec![0.0; t * width];
+        for (j, (col, &div)) in self.columns.iter().zip(&self.divide).enumerate() {
+            let cells = out[j..].iter_mut().step_by(width);
+            if div == 1.0 {
+                // the same values without a division (x / 1 is x): the templates' first pass
+                self.unscaled(col, cells, &v, &onsets);
+                continue;
+            }
+            match col {
+                Column::Value(c) => cells.enumerate().for_each(|(k, o)| *o = v(k, *c) / div),
+                Column::Change(c) => cells.enumerate().for_each(|(k, o)| {
+                    *o = if k == 0 {
+                        first_change(v(0, *c))
+                    } else {
+                        v(k, *c) - v(k - 1, *c)
+                    } / div
+                }),
+                Column::Held(g, factor) => {
+                    cells.zip(&onsets).enumerate().for_each(|(k, (o, on))| {
+                        *o = match *on {
+                            usize::MAX => 0.0,
+                            b => {
+                                let d2: f64 = g
+                                    .clone()
+                                    .map(|c| (v(k, c) - v(b, c)) * (v(k, c) - v(b, c)))
+                                    .sum();
+                                d2.sqrt() * factor / div
+                            }
+                        }
+                    })
+                }
+            }
+        }
+        Array2::from_shape_vec((t, width), out).expect("rows x columns")
+    }
+
+    /// One column of [`Plan::apply`] with a divisor of 1.
+    fn unscaled<'a>(
+        &self,
+        col: &Column,
+        cells: impl Iterator<Item = &'a mut f64>,
+        v: &impl Fn(usize, usize) -> f64,
+        onsets: &[usize],
+    ) {
+        match col {
+            Column::Value(c) => cells.enumerate().for_each(|(k, o)| *o = v(k, *c)),
+            Column::Change(c) => cells.enumerate().for_each(|(k, o)| {
+                *o = if k == 0 {
+                    first_change(v(0, *c))
+                } else {
+                    v(k, *c) - v(k - 1, *c)
+                }
+            }),
+            Column::Held(g, factor) => cells.zip(onsets).enumerate().for_each(|(k, (o, &b))| {
+                *o = if b == usize::MAX {
+                    0.0
+                } else {
+                    let d2: f64 = g
+                        .clone()
+                        .map(|c| (v(k, c) - v(b, c)) * (v(k, c) - v(b, c)))
+                        .sum();
+                    d2.sqrt() * factor
+                }
+            }),
+        }
+    }
+}
+
+/// The number of columns [`invariant`] returns at most for `d` input columns in `groups`
+/// channels (a changed channel may gain its distance held, when another keeps its level).
+pub fn max_columns(d: usize, groups: usize) -> usize {
+    if groups > 1 {
+        d + groups - 1
+    } else {
+        d
+    }
+}
+
 /// The demonstration and templates as [`kind`] decides, channel by channel (`groups`: the
 /// column ranges of the channels; empty means one channel of every column). With several
 /// channels each is divided by its spread in the transformed templates (a channel whose
 /// templates have none, by the power of two of the inputs' largest `|value|`), so the
-/// result does not depend on the units. Returns the transformed demonstration, templates
-/// and each channel's kind.
+/// result does not depend on the units.
+///
+/// Where a level channel leaves its rest within the templates (a gripper closing on an
+/// object), each changed channel gains one column: its distance from where it was when
+/// that began, while it lasts (how far the held object has been carried; 0 at rest),
+/// scaled to the channel's typical change per column. Changes alone say how fast a sub-task
+/// moves but not how far: a warp may stay on a moving stretch as long as it likes, so a
+/// short carry's template explains a long one. Returns the transformed demonstration,
+/// templates and each channel's kind.
 pub fn invariant(
     demo: ArrayView2<f64>,
     templates: &[ArrayView2<f64>],
@@ -268,37 +428,78 @@ pub(crate) fn invariant_scaled(
     let templates: Vec<ArrayView2<f64>> = owned.iter().map(|y| y.view()).collect();
     let kinds: Vec<Kind> = groups.iter().map(|g| kind(&templates, g.clone())).collect();
     let several = groups.len() > 1;
-    // per output column: the input column, whether it is a change, and its scale
-    let mut plan = Vec::new();
-    for (g, &k) in groups.iter().zip(&kinds) {
-        let change = k == Kind::Change;
-        let scale = if several {
-            spread(&templates, g, change)
-        } else {
-            1.0
-        };
-        plan.extend(g.clone().map(|c| (c, change, scale)));
-    }
-    // one pass over each input, writing the output row by row
-    let transform = |x: &ArrayView2<f64>, f: Scaler| {
-        let mut out = Vec::with_capacity(x.nrows() * plan.len());
-        for k in 0..x.nrows() {
-            out.extend(plan.iter().map(|&(c, change, scale)| {
-                let v = feature(x, k, c, change, f);
-                if several {
-                    v / scale
-                } else {
-                    v
-                }
-            }));
-        }
-        Array2::from_shape_vec((x.nrows(), plan.len()), out).expect("rows x columns")
-    };
-    let ys = templates
+    let one = Scaler::new(0);
+    let rests: Vec<Rest> = groups
         .iter()
-        .map(|y| transform(y, Scaler::new(0)))
+        .zip(&kinds)
+        .filter(|(_, &k)| k == Kind::Level)
+        .map(|(g, _)| Rest::of(&templates, g.clone()))
+        .filter(|r| r.tolerance > 0.0 && r.tolerance.is_finite())
         .collect();
-    (transform(&demo, unit), ys, kinds, several)
+    let held_in_templates = !rests.is_empty()
+        && templates.iter().any(|y| {
+            let mut row = vec![0.0; y.ncols()];
+            y.rows().into_iter().any(|r| {
+                row.iter_mut().zip(r).for_each(|(a, &b)| *a = b);
+                rests.iter().any(|rest| rest.away(&row))
+            })
+        });
+    // the columns of each channel, unscaled
+    let mut columns = Vec::new();
+    let mut channel_of = Vec::new();
+    for (i, (g, &k)) in groups.iter().zip(&kinds).enumerate() {
+        for c in g.clone() {
+            columns.push(if k == Kind::Change {
+                Column::Change(c)
+            } else {
+                Column::Value(c)
+            });
+            channel_of.push(i);
+        }
+        if k == Kind::Change && several && held_in_templates {
+            columns.push(Column::Held(g.clone(), 1.0));
+            channel_of.push(i);
+        }
+    }
+    let mut plan = Plan {
+        divide: vec![1.0; columns.len()],
+        columns,
+        rests,
+    };
+    // the templates once as the plan's columns, unscaled; the scales from them
+    let mut ys: Vec<Array2<f64>> = templates.iter().map(|y| plan.apply(y, one)).collect();
+    let mut factor = vec![1.0; plan.columns.len()];
+    // the distance held weighs as one more column of its channel: its spread in the
+    // templates is made the mean spread of the channel's changes
+    for j in 0..plan.columns.len() {
+        if let Column::Held(g, _) = &plan.columns[j] {
+            let changes = (j - g.len()..j)
+                .map(|c| spread(&ys, c..c + 1, &factor))
+                .sum::<f64>()
+                / g.len() as f64;
+            factor[j] = changes / spread(&ys, j..j + 1, &factor);
+            plan.columns[j] = Column::Held(g.clone(), factor[j]);
+        }
+    }
+    if several {
+        for i in 0..groups.len() {
+            let cols: Vec<usize> = (0..channel_of.len())
+                .filter(|&j| channel_of[j] == i)
+                .collect();
+            let scale = spread(&ys, cols[0]..cols[cols.len() - 1] + 1, &factor);
+            cols.iter().for_each(|&j| plan.divide[j] = scale);
+        }
+    }
+    // in place, the operations `Plan::apply` does on the demonstration: times the factor,
+    // then divided by the scale (the same bits for the same values)
+    for y in ys.iter_mut() {
+        for ((mut col, &f), &d) in y.columns_mut().into_iter().zip(&factor).zip(&plan.divide) {
+            if f != 1.0 || d != 1.0 {
+                col.mapv_inplace(|v| v * f / d);
+            }
+        }
+    }
+    (plan.apply(&demo, unit), ys, kinds, several)
 }
 
 #[cfg(test)]
@@ -343,8 +544,55 @@ mod tests {
         let moved = &t1 + &array![[100.0, 0.0]];
         let (_, ys2, _) = invariant(demo.view(), &[moved.view(), t2.view()], &[0..1, 1..2]);
         assert_eq!(ys[0], ys2[0]); // where a template was recorded does not matter
-        assert_eq!(x.ncols(), 2);
+        assert_eq!(x.ncols(), 3); // the change, the distance held, the level
         assert_eq!(Features::from_name("RAW").unwrap(), Features::Raw);
         assert!(Features::from_name("velocity").is_err());
+    }
+
+    #[test]
+    fn a_held_object_adds_the_distance_it_was_carried() {
+        // a gripper (column 1) closes on rows 2..=4 while the position (column 0) moves
+        let y = |a: f64, b: f64| {
+            array![
+                [a, 0.05],
+                [a + 1.0, 0.05],
+                [a + 2.0, 0.001],
+                [b, 0.001],
+                [b + 0.5, 0.001],
+                [b, 0.05]
+            ]
+        };
+        let t1 = y(0.0, 4.0);
+        let t2 = y(10.0, 20.0);
+        let demo = array![
+            [3.0, 0.05],
+            [5.0, 0.001],
+            [9.0, 0.001],
+            [12.0, 0.001],
+            [12.0, 0.05]
+        ];
+        let (x, ys, kinds) = invariant(demo.view(), &[t1.view(), t2.view()], &[0..1, 1..2]);
+        assert_eq!(kinds, vec![Kind::Change, Kind::Level]);
+        // 0 at rest and at the grasp's first row, then the distance from the grasp's position
+        let held = x.column(1).to_vec();
+        assert_eq!(held[0], 0.0);
+        assert_eq!(held[1], 0.0);
+        assert_eq!(held[4], 0.0);
+        assert!((held[2] / held[3] - 4.0 / 7.0).abs() < 1e-12, "{held:?}");
+        let t1h = ys[0].column(1).to_vec();
+        assert!((t1h[3] / t1h[4] - 2.0 / 2.5).abs() < 1e-12, "{t1h:?}");
+        // it weighs as one more column of the position: in the templates its spread is the
+        // spread of the position's change
+        let pooled = |c: usize| {
+            let v: Vec<f64> = ys.iter().flat_map(|y| y.column(c).to_vec()).collect();
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        assert!((pooled(1) / pooled(0) - 1.0).abs() < 1e-12);
+        // without a level channel, or with one channel, nothing is added
+        let (x1, _, _) = invariant(demo.view(), &[t1.view(), t2.view()], &[]);
+        assert_eq!(x1.ncols(), 2);
+        assert_eq!(max_columns(2, 1), 2);
+        assert_eq!(max_columns(4, 2), 5);
     }
 }

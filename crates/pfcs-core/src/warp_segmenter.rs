@@ -23,7 +23,7 @@ use ndarray::{s, Array2, ArrayView2};
 
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
-use crate::features::{invariant_scaled, Features};
+use crate::features::{invariant_scaled, max_columns, Features};
 use crate::scale::{largest_abs, Scaler};
 use crate::warp::{
     auto_stride, best_single, block_mean_scaled, prefix_costs, scale_costs, Occurrence,
@@ -266,7 +266,8 @@ impl WarpSegmenter {
     }
 
     /// The bytes [`WarpSegmenter::segment`] allocates for a demonstration of `dims`, from
-    /// the shapes alone: the features (`8 (T + Σt_i) d` with [`Features::Auto`]) and the
+    /// the shapes alone: the features (`8 (T + Σt_i) (d' + h)` with [`Features::Auto`], `d'`
+    /// the [`max_columns`] of the channels, `h` 1 where that adds columns) and the
     /// largest of the passes' [`Warper::working_bytes`]: the vote's (the order unknown, at
     /// [`VOTE_RESOLUTIONS`] times the automatic stride) and the chain's (at the stride asked
     /// for, in the voted order: `C + 1` states).
@@ -277,9 +278,14 @@ impl WarpSegmenter {
         classes: &[usize],
     ) -> u128 {
         let rows = dims.0 as u128 + templates.iter().map(|y| y.nrows() as u128).sum::<u128>();
-        let features = match self.features {
-            Features::Auto => 8 * rows * dims.1 as u128,
-            Features::Raw => 0,
+        let (features, dims) = match self.features {
+            Features::Auto => {
+                // the columns, and where the distance held is formed, each row's hold start
+                let width = max_columns(dims.1, self.channels.len());
+                let held = (width > dims.1) as usize;
+                (8 * rows * (width + held) as u128, (dims.0, width))
+            }
+            Features::Raw => (0, dims),
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let w = &self.warper;
