@@ -193,7 +193,7 @@ fn feature(x: &ArrayView2<f64>, k: usize, c: usize, change: bool) -> f64 {
 
 /// Root mean square distance of the channel's pooled template rows (as compared) to their
 /// mean; 1 where that is 0 or not finite (the data gives no unit to measure it in).
-fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f64 {
+pub(crate) fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f64 {
     let n: usize = templates.iter().map(|y| y.nrows()).sum();
     if n == 0 {
         return 1.0;

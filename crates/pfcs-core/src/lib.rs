@@ -70,6 +70,7 @@ mod stream;
 mod test_data;
 mod warp;
 mod warp_segmenter;
+mod warp_stream;
 
 pub use assign::{fill, fill_curves, gaps, gaps_curves, Mode, UNLABELLED};
 pub use correlate::{plan, Method, Plan};
@@ -83,3 +84,4 @@ pub use warp::{
     auto_stride, block_mean, Occurrence, WarpSegment, Warper, FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES,
 };
 pub use warp_segmenter::{WarpSegmenter, VOTE_RESOLUTIONS};
+pub use warp_stream::WarpStream;

@@ -271,7 +271,11 @@ fn no_alignment(t: usize, s: usize) -> Error {
 }
 
 /// A known order: only with `Once` (every class) or `Subset`, each class at most once.
-fn check_order(occurrence: Occurrence, order: Option<&[usize]>, n_classes: usize) -> Result<()> {
+pub(crate) fn check_order(
+    occurrence: Occurrence,
+    order: Option<&[usize]>,
+    n_classes: usize,
+) -> Result<()> {
     let Some(order) = order else {
         return Ok(());
     };
@@ -317,7 +321,11 @@ fn check_order(occurrence: Occurrence, order: Option<&[usize]>, n_classes: usize
 }
 
 /// Shapes, classes and values; returns the number of classes.
-fn check(demo: ArrayView2<f64>, templates: &[ArrayView2<f64>], classes: &[usize]) -> Result<usize> {
+pub(crate) fn check(
+    demo: ArrayView2<f64>,
+    templates: &[ArrayView2<f64>],
+    classes: &[usize],
+) -> Result<usize> {
     let (t, d) = demo.dim();
     if t == 0 {
         return Err(Error::EmptyDemo);

@@ -1,0 +1,807 @@
+//! The warped chain online: push demonstration samples as they arrive, receive each
+//! segment once it is final.
+//!
+//! # Algorithm
+//!
+//! The same dynamic programme as the offline [`Warper`] (the step pattern
+//! `D[k][m] = dist(x_k, y_m) + min(D[k-1][m], D[k-1][m-1], D[k-1][m-2], entry)` over the
+//! template rows of the chain states of an [`Occurrence`]), run one block mean of `stride`
+//! samples at a time (Ney's one-pass algorithm). Instead of recovering the segment starts
+//! afterwards, every cell carries where its segment started and a reference to the
+//! *boundary record* of the chain before it (template, end, cost, previous record). A
+//! record is created per chain state and block where a segment may end; records no cell or
+//! later record refers to are collected after every block, so the memory is bounded by the
+//! cells and the live chain hypotheses, not by the length of the recording.
+//!
+//! **Partial traceback**: the oldest record every live hypothesis descends from is the
+//! *root*. While the root has exactly one live successor and no cell continues directly
+//! from it, that successor's segment is on every hypothesis, so it is final: it is emitted
+//! and becomes the root. [`WarpStream::finish`] emits the rest, traced back from the best
+//! accepting state, as offline.
+//!
+//! # Equality with offline
+//!
+//! The costs are the same operations in the same order as the offline forward pass (the
+//! same distances, the same minima, the same first row and first state of equals), so they
+//! are bit-identical. Of equal costs a cell keeps the *later* segment start, which is what
+//! the offline back-tracking chooses (it takes the latest start reaching the optimum). The
+//! concatenation of everything emitted therefore equals
+//! `Warper { runner_up: false, .. }.segment(..)` on the whole recording (class, template,
+//! start, stop; costs to rounding), which the tests check on random cases for every
+//! occurrence, with and without a known order, strides 1 to 4 and random chunk sizes.
+//! Offline the start is found by a backward search accepting a start within `1e-12` of the
+//! optimum; two starts that close but not equal are the only (theoretical) difference.
+//!
+//! Not online: the relaxation above [`MAX_ONCE_CLASSES`] classes with the order unknown
+//! (refused), the [`WarpSegment::runner_up`] (NaN here), and the default
+//! [`crate::WarpSegmenter`]'s vote on the order and boundary refinement, which need the
+//! whole recording. The default *features* are online: [`WarpStream::with_features`]
+//! decides them from the templates and transforms each sample as it arrives (first
+//! differences are causal; the scales depend on the templates only).
+//!
+//! # Delay
+//!
+//! A segment is emitted once no live hypothesis disagrees about it: usually well within the
+//! next segment. Measured on the table-setting task (see `docs/beyond.md` and the example
+//! `stream_warp`).
+
+use std::ops::Range;
+
+use ndarray::{Array2, ArrayView2};
+
+use crate::error::{Error, Input, Result};
+use crate::features::{invariant, spread, Features, Kind};
+use crate::warp::{
+    auto_stride, block_mean, check, check_order, Occurrence, WarpSegment, Warper, MAX_ONCE_CLASSES,
+};
+
+const NONE: u32 = u32::MAX;
+
+/// The chain before a segment: the segment that ended at `stop` (blocks) in some chain
+/// state with total `cost`, and the record before it.
+#[derive(Clone, Debug)]
+struct Record {
+    template: usize,
+    stop: usize,
+    cost: f64,
+    parent: u32,
+    /// Collection generation in which it was last found live (0: free slot).
+    mark: u64,
+    /// Live records whose parent it is (this generation), and the last of them.
+    kids: u32,
+    child: u32,
+    /// Whether a cell continues directly from it (this generation).
+    direct: bool,
+}
+
+/// One template's column in one chain state.
+#[derive(Clone, Debug)]
+struct Row {
+    from: usize,
+    to: usize,
+    template: usize,
+    offset: usize,
+}
+
+/// The default features, sample by sample: per output column the input column, whether it
+/// is a first difference, and its scale.
+#[derive(Clone, Debug)]
+struct Transform {
+    plan: Vec<(usize, bool, f64)>,
+    several: bool,
+    prev: Option<Vec<f64>>,
+}
+
+impl Transform {
+    fn apply(&mut self, x: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        for &(c, change, scale) in &self.plan {
+            let v = x[c];
+            let v = if !change {
+                v
+            } else if let Some(p) = &self.prev {
+                v - p[c]
+            } else if v.is_finite() {
+                0.0
+            } else {
+                f64::NAN
+            };
+            out.push(if self.several { v / scale } else { v });
+        }
+        match &mut self.prev {
+            Some(p) => p.copy_from_slice(x),
+            None => self.prev = Some(x.to_vec()),
+        }
+    }
+}
+
+/// The warped chain online: samples in, final segments out (see the module docs).
+///
+/// ```
+/// use ndarray::{concatenate, Array2, Axis};
+/// use pfcs_core::{Occurrence, WarpStream, Warper};
+///
+/// let ramp = |n: usize, a: f64, b: f64| {
+///     Array2::from_shape_fn((n, 1), |(i, _)| a + (b - a) * i as f64 / (n - 1) as f64)
+/// };
+/// let (up, down) = (ramp(20, 0.0, 1.0), ramp(20, 1.0, 0.0));
+/// let warper = Warper { occurrence: Occurrence::Repeat, stride: 1, ..Default::default() };
+/// let mut stream = WarpStream::new(&warper, &[up.view(), down.view()], &[0, 1])?;
+/// let demo = concatenate![Axis(0), ramp(30, 0.0, 1.0), ramp(15, 1.0, 0.0), ramp(25, 0.0, 1.0)];
+/// let mut found = Vec::new();
+/// for row in demo.rows() {
+///     found.extend(stream.push(row.as_slice().unwrap())?); // final segments, as they are
+/// }
+/// found.extend(stream.finish()?); // the rest
+/// let runs: Vec<_> = found.iter().map(|s| (s.class, s.start, s.stop)).collect();
+/// assert_eq!(runs, vec![(0, 0, 30), (1, 30, 45), (0, 45, 70)]);
+/// # Ok::<(), pfcs_core::Error>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct WarpStream {
+    /// Columns of a pushed sample.
+    d: usize,
+    stride: usize,
+    classes: Vec<usize>,
+    features: Option<Transform>,
+    /// Template frames (block means), per compared column, templates concatenated.
+    columns: Vec<Vec<f64>>,
+    frame_at: Vec<usize>,
+    lens: Vec<usize>,
+    rows: Vec<Row>,
+    states: usize,
+    accept: Vec<usize>,
+    /// A row leaving state `from` is entered from the best end in any state `<= from`.
+    prefix: bool,
+    // The programme's state: per cell cost, segment start (block) and record before it.
+    cost: Vec<f64>,
+    next: Vec<f64>,
+    start: Vec<usize>,
+    next_start: Vec<usize>,
+    ptr: Vec<u32>,
+    next_ptr: Vec<u32>,
+    alive: Vec<bool>,
+    dist: Vec<f64>,
+    /// Per chain state, the best end at the last block and its record.
+    end_cost: Vec<f64>,
+    end_rec: Vec<u32>,
+    new_cost: Vec<f64>,
+    new_row: Vec<usize>,
+    pre: Vec<(f64, u32)>,
+    records: Vec<Record>,
+    free: Vec<u32>,
+    generation: u64,
+    root: u32,
+    stack: Vec<u32>,
+    // Input: the running block and counts.
+    sum: Vec<f64>,
+    filled: usize,
+    blocks: usize,
+    samples: usize,
+    feature_row: Vec<f64>,
+    block_row: Vec<f64>,
+    peak_records: usize,
+}
+
+impl WarpStream {
+    /// A stream for the chain `warper` describes (its occurrence, known order and stride;
+    /// `stride: 0` is [`auto_stride`]) over `templates` (each `t_i x d`, class
+    /// `classes[i]`), compared as given (raw features).
+    ///
+    /// Errors: as [`Warper::segment`] for the templates, classes and order; with the order
+    /// unknown, `Once`/`Subset` over more than [`Warper::exact_classes`] classes (their
+    /// relaxation needs the whole recording).
+    pub fn new(warper: &Warper, templates: &[ArrayView2<f64>], classes: &[usize]) -> Result<Self> {
+        WarpStream::build(warper, templates, classes, None)
+    }
+
+    /// As [`WarpStream::new`], with the features of [`crate::WarpSegmenter`]: with
+    /// [`Features::Auto`] each channel (`channels`, column ranges; empty: one channel of all
+    /// columns) is kept or differenced and scaled as [`invariant`] decides from the templates,
+    /// and every pushed sample is transformed on arrival. Equal to
+    /// `WarpSegmenter { vote: false, .. }` offline.
+    pub fn with_features(
+        warper: &Warper,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+        features: Features,
+        channels: &[Range<usize>],
+    ) -> Result<Self> {
+        if features == Features::Raw {
+            return WarpStream::new(warper, templates, classes);
+        }
+        let d = templates.first().ok_or(Error::NoSubtasks)?.ncols();
+        if d == 0 || templates.iter().any(|y| y.ncols() != d || y.nrows() == 0) {
+            return WarpStream::new(warper, templates, classes); // its checks name the problem
+        }
+        if let Some(r) = channels.iter().find(|r| !(r.start < r.end && r.end <= d)) {
+            return Err(Error::ShapeMismatch(format!(
+                "channel {}..{} is empty or beyond the {d} columns",
+                r.start, r.end
+            )));
+        }
+        // The templates' side of the features does not depend on the demonstration.
+        let dummy = Array2::zeros((1, d));
+        let (_, ys, kinds) = invariant(dummy.view(), templates, channels);
+        let every = 0..d;
+        let groups = if channels.is_empty() {
+            std::slice::from_ref(&every)
+        } else {
+            channels
+        };
+        let several = groups.len() > 1;
+        let mut plan = Vec::new();
+        for (g, &k) in groups.iter().zip(&kinds) {
+            let change = k == Kind::Change;
+            let scale = if several {
+                spread(templates, g, change)
+            } else {
+                1.0
+            };
+            plan.extend(g.clone().map(|c| (c, change, scale)));
+        }
+        let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+        let transform = Transform {
+            plan,
+            several,
+            prev: None,
+        };
+        let mut stream = WarpStream::build(warper, &views, classes, Some(transform))?;
+        stream.d = d;
+        Ok(stream)
+    }
+
+    fn build(
+        warper: &Warper,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+        features: Option<Transform>,
+    ) -> Result<Self> {
+        let d = templates.first().ok_or(Error::NoSubtasks)?.ncols();
+        let dummy = Array2::zeros((1, d.max(1)));
+        let n_classes = check(
+            if d == 0 { Array2::zeros((1, 0)) } else { dummy }.view(),
+            templates,
+            classes,
+        )?;
+        check_order(warper.occurrence, warper.order.as_deref(), n_classes)?;
+        let exact = n_classes <= warper.exact_classes.min(MAX_ONCE_CLASSES);
+        if warper.order.is_none() && warper.occurrence != Occurrence::Repeat && !exact {
+            return Err(Error::ShapeMismatch(format!(
+                "{n_classes} classes with the order unknown are searched by relaxation, which \
+                 needs the whole recording; the stream solves at most {} exactly: give the \
+                 order, use occurrence 'repeat', or segment offline",
+                warper.exact_classes.min(MAX_ONCE_CLASSES)
+            )));
+        }
+        let stride = if warper.stride == 0 {
+            auto_stride(templates)
+        } else {
+            warper.stride
+        }
+        .max(1);
+        let ys: Vec<Array2<f64>> = templates.iter().map(|y| block_mean(*y, stride)).collect();
+        // The chain states and rows, in the order of the offline chain (ties go to the
+        // first row).
+        let mut moves = Vec::new();
+        let (states, accept, prefix) = match (&warper.order, warper.occurrence) {
+            (Some(order), occurrence) => {
+                for (p, &c) in order.iter().enumerate() {
+                    moves.extend(
+                        (0..ys.len())
+                            .filter(|&j| classes[j] == c)
+                            .map(|j| (p, p + 1, j)),
+                    );
+                }
+                let n = order.len();
+                let subset = occurrence == Occurrence::Subset;
+                let accept = if subset { (1..=n).collect() } else { vec![n] };
+                (n + 1, accept, subset)
+            }
+            (None, Occurrence::Repeat) => {
+                moves.extend((0..ys.len()).map(|j| (0, 0, j)));
+                (1, vec![0], false)
+            }
+            (None, occurrence) => {
+                for from in 0..1usize << n_classes {
+                    for (j, &c) in classes.iter().enumerate() {
+                        if from & (1 << c) == 0 {
+                            moves.push((from, from | (1 << c), j));
+                        }
+                    }
+                }
+                let all = 1usize << n_classes;
+                let accept = match occurrence {
+                    Occurrence::Once => vec![all - 1],
+                    _ => (1..all).collect(),
+                };
+                (all, accept, false)
+            }
+        };
+        let lens: Vec<usize> = ys.iter().map(|y| y.nrows()).collect();
+        let mut frame_at = Vec::new();
+        let mut columns = vec![Vec::new(); ys[0].ncols()];
+        for y in &ys {
+            frame_at.push(columns[0].len());
+            for (col, yc) in columns.iter_mut().zip(y.columns()) {
+                col.extend(yc.iter().copied());
+            }
+        }
+        let mut offset = 0;
+        let rows: Vec<Row> = moves
+            .iter()
+            .map(|&(from, to, template)| {
+                let row = Row {
+                    from,
+                    to,
+                    template,
+                    offset,
+                };
+                offset += lens[template];
+                row
+            })
+            .collect();
+        let cells = offset;
+        let dc = columns.len();
+        let mut stream = WarpStream {
+            d,
+            stride,
+            classes: classes.to_vec(),
+            features,
+            dist: vec![0.0; columns[0].len()],
+            columns,
+            frame_at,
+            lens,
+            alive: vec![false; rows.len()],
+            rows,
+            states,
+            accept,
+            prefix,
+            cost: vec![f64::INFINITY; cells],
+            next: vec![f64::INFINITY; cells],
+            start: vec![0; cells],
+            next_start: vec![0; cells],
+            ptr: vec![NONE; cells],
+            next_ptr: vec![NONE; cells],
+            end_cost: vec![f64::INFINITY; states],
+            end_rec: vec![NONE; states],
+            new_cost: vec![f64::INFINITY; states],
+            new_row: vec![usize::MAX; states],
+            pre: vec![(f64::INFINITY, NONE); states],
+            records: Vec::new(),
+            free: Vec::new(),
+            generation: 0,
+            root: NONE,
+            stack: Vec::new(),
+            sum: vec![0.0; dc],
+            filled: 0,
+            blocks: 0,
+            samples: 0,
+            feature_row: Vec::with_capacity(dc),
+            block_row: vec![0.0; dc],
+            peak_records: 0,
+        };
+        stream.reset();
+        Ok(stream)
+    }
+
+    /// Back to an empty stream (the templates kept).
+    fn reset(&mut self) {
+        self.cost.fill(f64::INFINITY);
+        self.next.fill(f64::INFINITY);
+        self.alive.fill(false);
+        self.end_cost.fill(f64::INFINITY);
+        self.end_rec.fill(NONE);
+        self.records.clear();
+        self.free.clear();
+        self.generation = 1;
+        self.root = self.alloc(usize::MAX, 0, 0.0, NONE);
+        self.records[self.root as usize].mark = 1;
+        self.sum.fill(0.0);
+        self.filled = 0;
+        self.blocks = 0;
+        self.samples = 0;
+        if let Some(f) = &mut self.features {
+            f.prev = None;
+        }
+    }
+
+    /// The columns a pushed sample must have.
+    pub fn dims(&self) -> usize {
+        self.d
+    }
+
+    /// The stride in use (samples per block).
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Samples pushed since creation or the last [`WarpStream::finish`].
+    pub fn samples_seen(&self) -> usize {
+        self.samples
+    }
+
+    /// Cells of the programme (template frames over all chain states): the memory per
+    /// block is proportional to it.
+    pub fn cells(&self) -> usize {
+        self.cost.len()
+    }
+
+    /// Boundary records held now, and the most held at once since creation.
+    pub fn records(&self) -> (usize, usize) {
+        (self.records.len() - self.free.len(), self.peak_records)
+    }
+
+    /// Pushes one sample (`dims()` values); returns the segments that became final.
+    ///
+    /// Errors: a wrong number of values or a non-finite one (the sample is then ignored).
+    pub fn push(&mut self, sample: &[f64]) -> Result<Vec<WarpSegment>> {
+        let mut out = Vec::new();
+        self.push_into(sample, &mut out)?;
+        Ok(out)
+    }
+
+    /// Pushes the rows of `samples` (`n x dims()`) in order; returns the segments that
+    /// became final. On an error the rows before the bad one are pushed.
+    pub fn push_many(&mut self, samples: ArrayView2<f64>) -> Result<Vec<WarpSegment>> {
+        let mut out = Vec::new();
+        let mut row = vec![0.0; samples.ncols()];
+        for r in samples.rows() {
+            for (v, &x) in row.iter_mut().zip(r) {
+                *v = x;
+            }
+            self.push_into(&row, &mut out)?;
+        }
+        Ok(out)
+    }
+
+    fn push_into(&mut self, sample: &[f64], out: &mut Vec<WarpSegment>) -> Result<()> {
+        if sample.len() != self.d {
+            return Err(Error::ShapeMismatch(format!(
+                "a sample has {} values, the templates {}",
+                sample.len(),
+                self.d
+            )));
+        }
+        if let Some(col) = sample.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                input: Input::Demo,
+                row: self.samples,
+                col,
+                value: sample[col],
+            });
+        }
+        let mut row = std::mem::take(&mut self.feature_row);
+        match &mut self.features {
+            Some(f) => f.apply(sample, &mut row),
+            None => {
+                row.clear();
+                row.extend_from_slice(sample);
+            }
+        }
+        for (s, &v) in self.sum.iter_mut().zip(&row) {
+            *s += v;
+        }
+        self.feature_row = row;
+        self.filled += 1;
+        self.samples += 1;
+        if self.filled == self.stride {
+            self.close_block(out);
+        }
+        Ok(())
+    }
+
+    /// Ends the stream: the last (possibly partial) block, then every segment not yet
+    /// emitted, traced back from the best accepting chain state. The stream is then empty
+    /// and can take a new recording.
+    ///
+    /// Errors: nothing pushed, or no chain of the occurrence fits what was pushed (too short
+    /// for the templates); the stream is reset either way.
+    pub fn finish(&mut self) -> Result<Vec<WarpSegment>> {
+        let mut out = Vec::new();
+        if self.filled > 0 {
+            self.close_block(&mut out);
+        }
+        if self.samples == 0 {
+            self.reset();
+            return Err(Error::EmptyDemo);
+        }
+        let (best, cost) = self
+            .accept
+            .iter()
+            .fold((NONE, f64::INFINITY), |(br, bc), &s| {
+                if self.end_cost[s] < bc {
+                    (self.end_rec[s], self.end_cost[s])
+                } else {
+                    (br, bc)
+                }
+            });
+        if best == NONE || !cost.is_finite() {
+            let (t, s) = (self.samples, self.stride);
+            self.reset();
+            return Err(Error::ShapeMismatch(format!(
+                "the demonstration ({t} samples) is too short to be explained by the \
+                 sub-tasks: warping lets it run at most twice as fast as a sub-task, so it \
+                 needs at least half of each sub-task's length (with occurrence 'once', of \
+                 every class together; stride {s}); pass a longer demonstration, fewer \
+                 sub-tasks or occurrence 'repeat'"
+            )));
+        }
+        let mut chain = Vec::new();
+        let mut r = best;
+        while r != self.root {
+            assert!(r != NONE, "every hypothesis descends from the root");
+            chain.push(r);
+            r = self.records[r as usize].parent;
+        }
+        let mut before = self.root;
+        for &r in chain.iter().rev() {
+            out.push(self.segment(before, r));
+            before = r;
+        }
+        self.reset();
+        Ok(out)
+    }
+
+    fn segment(&self, before: u32, r: u32) -> WarpSegment {
+        let (b, e) = (&self.records[before as usize], &self.records[r as usize]);
+        let t = self.samples;
+        WarpSegment {
+            class: self.classes[e.template],
+            template: e.template,
+            start: (b.stop * self.stride).min(t),
+            stop: (e.stop * self.stride).min(t),
+            cost: e.cost - b.cost,
+            runner_up: f64::NAN,
+        }
+    }
+
+    fn alloc(&mut self, template: usize, stop: usize, cost: f64, parent: u32) -> u32 {
+        let rec = Record {
+            template,
+            stop,
+            cost,
+            parent,
+            mark: self.generation,
+            kids: 0,
+            child: NONE,
+            direct: false,
+        };
+        let id = match self.free.pop() {
+            Some(id) => {
+                self.records[id as usize] = rec;
+                id
+            }
+            None => {
+                self.records.push(rec);
+                (self.records.len() - 1) as u32
+            }
+        };
+        let live = self.records.len() - self.free.len();
+        self.peak_records = self.peak_records.max(live);
+        id
+    }
+
+    /// The block mean of the samples gathered, one step of the programme, the collection
+    /// of dead records and the emission of final segments.
+    fn close_block(&mut self, out: &mut Vec<WarpSegment>) {
+        let n = self.filled as f64;
+        for (b, s) in self.block_row.iter_mut().zip(self.sum.iter_mut()) {
+            *b = *s / n;
+            *s = 0.0;
+        }
+        self.filled = 0;
+        self.step();
+        self.collect();
+        self.commit(out);
+    }
+
+    /// Squared distances of the block to every frame (the offline operations and order).
+    fn distances(&mut self) {
+        for (c, (&xc, col)) in self.block_row.iter().zip(&self.columns).enumerate() {
+            if c == 0 {
+                for (v, &y) in self.dist.iter_mut().zip(col) {
+                    *v = (xc - y) * (xc - y);
+                }
+            } else {
+                for (v, &y) in self.dist.iter_mut().zip(col) {
+                    *v += (xc - y) * (xc - y);
+                }
+            }
+        }
+    }
+
+    fn step(&mut self) {
+        let k = self.blocks;
+        let inf = f64::INFINITY;
+        self.distances();
+        if self.prefix && k > 0 {
+            // the running minimum of the previous ends, and the first state reaching it
+            let mut m = (inf, NONE);
+            for (p, (&e, &r)) in self
+                .pre
+                .iter_mut()
+                .zip(self.end_cost.iter().zip(&self.end_rec))
+            {
+                if e < m.0 {
+                    m = (e, r);
+                }
+                *p = m;
+            }
+        }
+        self.new_cost.fill(inf);
+        self.new_row.fill(usize::MAX);
+        for (r, row) in self.rows.iter().enumerate() {
+            let (entry, eptr) = match k {
+                0 if row.from == 0 || self.prefix => (0.0, self.root),
+                0 => (inf, NONE),
+                _ if self.prefix => self.pre[row.from],
+                _ => (self.end_cost[row.from], self.end_rec[row.from]),
+            };
+            if !self.alive[r] {
+                if entry == inf {
+                    continue;
+                }
+                self.alive[r] = true;
+            }
+            let (o, len) = (row.offset, self.lens[row.template]);
+            let cells = o..o + len;
+            relax(
+                (
+                    &self.cost[cells.clone()],
+                    &self.start[cells.clone()],
+                    &self.ptr[cells.clone()],
+                ),
+                (
+                    &mut self.next[cells.clone()],
+                    &mut self.next_start[cells.clone()],
+                    &mut self.next_ptr[cells.clone()],
+                ),
+                &self.dist[self.frame_at[row.template]..][..len],
+                (entry, k, eptr),
+            );
+            let last = self.next[o + len - 1];
+            if last < self.new_cost[row.to] {
+                self.new_cost[row.to] = last;
+                self.new_row[row.to] = r;
+            }
+        }
+        std::mem::swap(&mut self.cost, &mut self.next);
+        std::mem::swap(&mut self.start, &mut self.next_start);
+        std::mem::swap(&mut self.ptr, &mut self.next_ptr);
+        self.blocks += 1;
+        for s in 0..self.states {
+            let r = self.new_row[s];
+            self.end_cost[s] = self.new_cost[s];
+            self.end_rec[s] = if r == usize::MAX {
+                NONE
+            } else {
+                let row = &self.rows[r];
+                let last = row.offset + self.lens[row.template] - 1;
+                let (template, parent) = (row.template, self.ptr[last]);
+                self.alloc(template, self.blocks, self.new_cost[s], parent)
+            };
+        }
+    }
+
+    /// Marks `r` live this generation, with its ancestors, counting each live record once
+    /// as its parent's child.
+    fn mark(&mut self, r: u32) {
+        let g = self.generation;
+        let fresh = |rec: &mut Record| {
+            if rec.mark == g {
+                false
+            } else {
+                rec.mark = g;
+                rec.kids = 0;
+                rec.child = NONE;
+                rec.direct = false;
+                true
+            }
+        };
+        if !fresh(&mut self.records[r as usize]) {
+            return;
+        }
+        let mut cur = r;
+        loop {
+            let p = self.records[cur as usize].parent;
+            if p == NONE {
+                return;
+            }
+            let newly = fresh(&mut self.records[p as usize]);
+            let parent = &mut self.records[p as usize];
+            parent.kids += 1;
+            parent.child = cur;
+            if !newly {
+                return;
+            }
+            cur = p;
+        }
+    }
+
+    /// Frees the records no live hypothesis refers to.
+    fn collect(&mut self) {
+        self.generation += 1;
+        // new records were stamped with the previous generation: restamp by marking
+        self.mark(self.root);
+        for i in 0..self.cost.len() {
+            if self.cost[i] < f64::INFINITY {
+                let p = self.ptr[i];
+                self.mark(p);
+                self.records[p as usize].direct = true;
+            }
+        }
+        for s in 0..self.states {
+            let e = self.end_rec[s];
+            if e != NONE {
+                self.mark(e);
+            }
+        }
+        let g = self.generation;
+        self.stack.clear();
+        for (i, rec) in self.records.iter_mut().enumerate() {
+            if rec.mark != g && rec.mark != 0 {
+                rec.mark = 0;
+                self.stack.push(i as u32);
+            }
+        }
+        self.free.extend_from_slice(&self.stack);
+    }
+
+    /// Emits the segments every live hypothesis shares.
+    fn commit(&mut self, out: &mut Vec<WarpSegment>) {
+        loop {
+            let root = &self.records[self.root as usize];
+            if root.direct || root.kids != 1 {
+                return;
+            }
+            let c = root.child;
+            out.push(self.segment(self.root, c));
+            let old = self.root;
+            self.records[old as usize].mark = 0;
+            self.free.push(old);
+            self.records[c as usize].parent = NONE;
+            self.root = c;
+        }
+    }
+}
+
+/// One block of one row: `b[m] = dist[m] + min(a[m], a[m-1], a[m-2])`, frame 0 also from
+/// `entry`, with the offline minima (so the same costs) and, of equal costs, the later
+/// segment start (its start block and record carried along).
+#[inline(always)]
+fn relax(
+    a: (&[f64], &[usize], &[u32]),
+    b: (&mut [f64], &mut [usize], &mut [u32]),
+    dist: &[f64],
+    entry: (f64, usize, u32),
+) {
+    let (ac, ast, ap) = a;
+    let (bc, bst, bp) = b;
+    let len = ac.len();
+    // better: lower cost, or equal cost and a later start
+    let better = |c: f64, s: usize, bc: f64, bs: usize| c < bc || (c == bc && s > bs);
+    // frame 0: stay or entry
+    let (mut c, mut s, mut p) = (ac[0], ast[0], ap[0]);
+    if better(entry.0, entry.1, c, s) {
+        (c, s, p) = entry;
+    }
+    (bc[0], bst[0], bp[0]) = (c + dist[0], s, p);
+    if len > 1 {
+        let (mut c, mut s, mut p) = (ac[1], ast[1], ap[1]);
+        if better(ac[0], ast[0], c, s) {
+            (c, s, p) = (ac[0], ast[0], ap[0]);
+        }
+        (bc[1], bst[1], bp[1]) = (c + dist[1], s, p);
+    }
+    for m in 2..len {
+        let (mut c, mut s, mut p) = (ac[m], ast[m], ap[m]);
+        if better(ac[m - 1], ast[m - 1], c, s) {
+            (c, s, p) = (ac[m - 1], ast[m - 1], ap[m - 1]);
+        }
+        if better(ac[m - 2], ast[m - 2], c, s) {
+            (c, s, p) = (ac[m - 2], ast[m - 2], ap[m - 2]);
+        }
+        (bc[m], bst[m], bp[m]) = (c + dist[m], s, p);
+    }
+}

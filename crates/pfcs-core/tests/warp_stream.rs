@@ -1,0 +1,307 @@
+//! The online warp equals the offline one: everything a `WarpStream` emits, concatenated,
+//! is `Warper { runner_up: false, .. }.segment(..)` on the whole recording, on random cases
+//! for every occurrence, known orders, strides 1 to 4 and random chunk sizes; memory stays
+//! bounded on a long stream and segments come out before the end.
+
+use ndarray::{s, Array2};
+use pfcs_core::{Error, Features, Occurrence, WarpSegment, WarpSegmenter, WarpStream, Warper};
+
+/// A small deterministic generator (SplitMix64).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    fn range(&mut self, lo: usize, hi: usize) -> usize {
+        lo + self.below(hi - lo + 1)
+    }
+    fn shuffle<T>(&mut self, v: &mut [T]) {
+        for i in (1..v.len()).rev() {
+            v.swap(i, self.below(i + 1));
+        }
+    }
+}
+
+fn walk(rng: &mut Rng, n: usize, d: usize) -> Array2<f64> {
+    let mut out = Array2::zeros((n, d));
+    for k in 0..n {
+        for c in 0..d {
+            out[[k, c]] = if k == 0 { 0.0 } else { out[[k - 1, c]] } + rng.unit() - 0.5;
+        }
+    }
+    out
+}
+
+/// `y` played at a random speed, plus noise.
+fn warped(rng: &mut Rng, y: &Array2<f64>, noise: f64) -> Array2<f64> {
+    let speed = 0.6 + 1.2 * rng.unit();
+    let n = ((y.nrows() as f64 / speed).round() as usize).max(1);
+    let mut out = Array2::zeros((n, y.ncols()));
+    for i in 0..n {
+        let src = (i * y.nrows() / n).min(y.nrows() - 1);
+        for c in 0..y.ncols() {
+            out[[i, c]] = y[[src, c]] + noise * (rng.unit() - 0.5);
+        }
+    }
+    out
+}
+
+/// Pushes `demo` in random chunks (single samples or `push_many`), returning everything
+/// emitted with the samples seen when it was, and the finish's result.
+fn stream_all(
+    rng: &mut Rng,
+    stream: &mut WarpStream,
+    demo: &Array2<f64>,
+) -> (Vec<(WarpSegment, usize)>, Result<Vec<WarpSegment>, Error>) {
+    let mut got = Vec::new();
+    let mut k = 0;
+    while k < demo.nrows() {
+        let n = rng.range(1, 9).min(demo.nrows() - k);
+        let segs = if n == 1 {
+            stream.push(demo.row(k).as_slice().unwrap()).unwrap()
+        } else {
+            stream.push_many(demo.slice(s![k..k + n, ..])).unwrap()
+        };
+        k += n;
+        got.extend(segs.into_iter().map(|s| (s, k)));
+    }
+    let tail = stream.finish();
+    (got, tail)
+}
+
+fn same(offline: &[WarpSegment], online: &[WarpSegment]) -> Result<(), String> {
+    let key = |v: &[WarpSegment]| -> Vec<(usize, usize, usize, usize)> {
+        v.iter()
+            .map(|s| (s.class, s.template, s.start, s.stop))
+            .collect()
+    };
+    if key(offline) != key(online) {
+        return Err(format!("{:?}\n vs {:?}", key(offline), key(online)));
+    }
+    for (a, b) in offline.iter().zip(online) {
+        if (a.cost - b.cost).abs() > 1e-9 * a.cost.abs().max(b.cost.abs()).max(1e-300) {
+            return Err(format!("cost {} vs {}", a.cost, b.cost));
+        }
+    }
+    Ok(())
+}
+
+/// A random case: templates, classes, a demonstration made of warped templates with noise,
+/// and the sequence of classes it was made of.
+fn case(
+    rng: &mut Rng,
+    occurrence: Occurrence,
+) -> (Vec<Array2<f64>>, Vec<usize>, Array2<f64>, Vec<usize>) {
+    let d = rng.range(1, 3);
+    let n_classes = rng.range(2, 4);
+    let mut classes: Vec<usize> = (0..n_classes).collect();
+    for _ in 0..rng.below(3) {
+        classes.push(rng.below(n_classes));
+    }
+    let templates: Vec<Array2<f64>> = classes
+        .iter()
+        .map(|_| {
+            let n = rng.range(5, 24);
+            walk(rng, n, d)
+        })
+        .collect();
+    let mut seq: Vec<usize> = match occurrence {
+        Occurrence::Repeat => (0..rng.range(1, 6)).map(|_| rng.below(n_classes)).collect(),
+        Occurrence::Once => (0..n_classes).collect(),
+        Occurrence::Subset => (0..n_classes).filter(|_| rng.unit() < 0.7).collect(),
+    };
+    if seq.is_empty() {
+        seq.push(rng.below(n_classes));
+    }
+    if occurrence != Occurrence::Repeat {
+        rng.shuffle(&mut seq);
+    }
+    let noise = [0.0, 0.05, 0.5, 2.0][rng.below(4)];
+    let parts: Vec<Array2<f64>> = seq
+        .iter()
+        .map(|&c| {
+            let options: Vec<usize> = (0..classes.len()).filter(|&j| classes[j] == c).collect();
+            let j = options[rng.below(options.len())];
+            warped(rng, &templates[j], noise)
+        })
+        .collect();
+    let views: Vec<_> = parts.iter().map(|p| p.view()).collect();
+    let demo = ndarray::concatenate(ndarray::Axis(0), &views).unwrap();
+    (templates, classes, demo, seq)
+}
+
+#[test]
+fn the_stream_equals_the_offline_warp_on_random_cases() {
+    let mut rng = Rng(20261217);
+    let mut compared = 0;
+    let mut early = 0;
+    for case_no in 0..400 {
+        let occurrence = [Occurrence::Repeat, Occurrence::Once, Occurrence::Subset][case_no % 3];
+        let (templates, classes, demo, seq) = case(&mut rng, occurrence);
+        let n_classes = classes.iter().max().unwrap() + 1;
+        // with the order unknown; and known (the true one, or for subset a longer list)
+        let mut orders = vec![None];
+        if occurrence == Occurrence::Once {
+            orders.push(Some(seq.clone()));
+        }
+        if occurrence == Occurrence::Subset {
+            let mut all: Vec<usize> = (0..n_classes).collect();
+            rng.shuffle(&mut all);
+            orders.push(Some(all));
+        }
+        let views: Vec<_> = templates.iter().map(|y| y.view()).collect();
+        for order in orders {
+            for stride in 1..=4 {
+                let warper = Warper {
+                    occurrence,
+                    stride,
+                    order: order.clone(),
+                    runner_up: false,
+                    ..Default::default()
+                };
+                let offline = warper.segment(demo.view(), &views, &classes);
+                let mut stream = WarpStream::new(&warper, &views, &classes).unwrap();
+                let (got, tail) = stream_all(&mut rng, &mut stream, &demo);
+                let Ok(offline) = offline else {
+                    assert!(
+                        tail.is_err(),
+                        "case {case_no}: offline fails, the stream not"
+                    );
+                    continue;
+                };
+                early += got.len();
+                let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
+                online.extend(tail.unwrap());
+                if let Err(e) = same(&offline, &online) {
+                    panic!("case {case_no} {occurrence:?} order {order:?} stride {stride}: {e}");
+                }
+                assert!(online.iter().all(|s| s.runner_up.is_nan()));
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 1000, "{compared}");
+    assert!(early > 0, "no segment was final before the end");
+}
+
+#[test]
+fn the_stream_with_the_default_features_equals_the_offline_segmenter_without_vote() {
+    let mut rng = Rng(7);
+    for case_no in 0..120 {
+        let occurrence = [Occurrence::Repeat, Occurrence::Once, Occurrence::Subset][case_no % 3];
+        let (templates, classes, mut demo, _) = case(&mut rng, occurrence);
+        // where it was recorded: an offset the features remove
+        demo += 3.0 * (rng.unit() - 0.5);
+        let d = demo.ncols();
+        let channels = if d > 1 && rng.unit() < 0.5 {
+            vec![0..1, 1..d]
+        } else {
+            vec![]
+        };
+        let views: Vec<_> = templates.iter().map(|y| y.view()).collect();
+        let stride = rng.range(0, 3);
+        let warper = Warper {
+            occurrence,
+            stride,
+            runner_up: false,
+            ..Default::default()
+        };
+        let offline = WarpSegmenter {
+            warper: warper.clone(),
+            vote: false,
+            features: Features::Auto,
+            channels: channels.clone(),
+        }
+        .segment(demo.view(), &views, &classes);
+        let mut stream =
+            WarpStream::with_features(&warper, &views, &classes, Features::Auto, &channels)
+                .unwrap();
+        let (got, tail) = stream_all(&mut rng, &mut stream, &demo);
+        let Ok(offline) = offline else {
+            assert!(tail.is_err());
+            continue;
+        };
+        let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
+        online.extend(tail.unwrap());
+        same(&offline, &online).unwrap_or_else(|e| panic!("case {case_no}: {e}"));
+    }
+}
+
+#[test]
+fn memory_is_bounded_and_segments_come_out_during_a_long_stream() {
+    let mut rng = Rng(3);
+    let templates: Vec<Array2<f64>> = (0..4).map(|_| walk(&mut rng, 40, 2)).collect();
+    let views: Vec<_> = templates.iter().map(|y| y.view()).collect();
+    let warper = Warper {
+        occurrence: Occurrence::Repeat,
+        stride: 2,
+        runner_up: false,
+        ..Default::default()
+    };
+    let mut stream = WarpStream::new(&warper, &views, &[0, 1, 2, 3]).unwrap();
+    let mut emitted = 0;
+    let mut delays = Vec::new();
+    let mut live_max = 0;
+    for _ in 0..600 {
+        let j = rng.below(4);
+        let part = warped(&mut rng, &templates[j], 0.1);
+        for row in part.rows() {
+            for seg in stream.push(row.as_slice().unwrap()).unwrap() {
+                delays.push(stream.samples_seen() - seg.stop);
+                emitted += 1;
+            }
+            live_max = live_max.max(stream.records().0);
+        }
+    }
+    let total = stream.samples_seen();
+    let rest = stream.finish().unwrap();
+    assert!(total > 15_000);
+    assert!(emitted + rest.len() > 400, "{emitted} {}", rest.len());
+    assert!(rest.len() < 10, "{} left for the end", rest.len());
+    // bounded by the cells, not by the length
+    assert!(live_max <= 2 * stream.cells() + 16, "{live_max} records");
+    assert!(delays.iter().all(|&d| d < 400), "{:?}", delays.iter().max());
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let a = Array2::from_shape_fn((10, 2), |(i, c)| (i + c) as f64);
+    let w = Warper::default();
+    assert!(WarpStream::new(&w, &[], &[]).is_err());
+    assert!(WarpStream::new(&w, &[a.view()], &[1]).is_err());
+    let rep = Warper {
+        occurrence: Occurrence::Repeat,
+        order: Some(vec![0]),
+        ..Default::default()
+    };
+    assert!(WarpStream::new(&rep, &[a.view()], &[0]).is_err());
+    let many: Vec<usize> = (0..13).collect();
+    let ys = vec![a.view(); 13];
+    assert!(WarpStream::new(&w, &ys, &many).is_err()); // relaxation: offline only
+    let known = Warper {
+        order: Some(many.clone()),
+        ..Default::default()
+    };
+    assert!(WarpStream::new(&known, &ys, &many).is_ok());
+    let mut s = WarpStream::new(&w, &[a.view()], &[0]).unwrap();
+    assert!(s.push(&[1.0]).is_err());
+    assert!(matches!(
+        s.push(&[1.0, f64::NAN]),
+        Err(Error::NonFinite { row: 0, col: 1, .. })
+    ));
+    assert!(matches!(s.finish(), Err(Error::EmptyDemo)));
+    s.push(&[0.0, 1.0]).unwrap();
+    assert!(s.finish().is_err()); // too short for the template
+    assert_eq!(s.samples_seen(), 0);
+}
