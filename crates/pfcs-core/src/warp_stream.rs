@@ -767,8 +767,10 @@ impl WarpStream {
 }
 
 /// One block of one row: `b[m] = dist[m] + min(a[m], a[m-1], a[m-2])`, frame 0 also from
-/// `entry`, with the offline minima (so the same costs) and, of equal costs, the later
-/// segment start (its start block and record carried along).
+/// `entry`, with the offline minima in the offline order (so bit-identical costs); the cell
+/// keeps the *latest* segment start of the candidates within `1e-12` of that minimum (the
+/// tolerance of the offline `start_of`, which takes the latest start reaching the optimum),
+/// with its record.
 #[inline(always)]
 fn relax(
     a: (&[f64], &[usize], &[u32]),
@@ -779,29 +781,39 @@ fn relax(
     let (ac, ast, ap) = a;
     let (bc, bst, bp) = b;
     let len = ac.len();
-    // better: lower cost, or equal cost and a later start
-    let better = |c: f64, s: usize, bc: f64, bs: usize| c < bc || (c == bc && s > bs);
-    // frame 0: stay or entry
-    let (mut c, mut s, mut p) = (ac[0], ast[0], ap[0]);
-    if better(entry.0, entry.1, c, s) {
-        (c, s, p) = entry;
-    }
-    (bc[0], bst[0], bp[0]) = (c + dist[0], s, p);
+    let min = |p: f64, q: f64| if p < q { p } else { q };
+    let reach = |m: f64| m + 1e-12 * m.abs() + f64::MIN_POSITIVE;
+    // of the candidates within reach, the latest start
+    let pick = |m: f64, cands: &[(f64, usize, u32)]| {
+        let r = reach(m);
+        let mut best = (0usize, NONE);
+        let mut any = false;
+        for &(c, s, p) in cands {
+            if c <= r && (!any || s > best.0) {
+                best = (s, p);
+                any = true;
+            }
+        }
+        best
+    };
+    let m = min(entry.0, ac[0]);
+    let (s, p) = pick(m, &[(ac[0], ast[0], ap[0]), entry]);
+    (bc[0], bst[0], bp[0]) = (m + dist[0], s, p);
     if len > 1 {
-        let (mut c, mut s, mut p) = (ac[1], ast[1], ap[1]);
-        if better(ac[0], ast[0], c, s) {
-            (c, s, p) = (ac[0], ast[0], ap[0]);
-        }
-        (bc[1], bst[1], bp[1]) = (c + dist[1], s, p);
+        let m = min(ac[0], ac[1]);
+        let (s, p) = pick(m, &[(ac[1], ast[1], ap[1]), (ac[0], ast[0], ap[0])]);
+        (bc[1], bst[1], bp[1]) = (m + dist[1], s, p);
     }
-    for m in 2..len {
-        let (mut c, mut s, mut p) = (ac[m], ast[m], ap[m]);
-        if better(ac[m - 1], ast[m - 1], c, s) {
-            (c, s, p) = (ac[m - 1], ast[m - 1], ap[m - 1]);
-        }
-        if better(ac[m - 2], ast[m - 2], c, s) {
-            (c, s, p) = (ac[m - 2], ast[m - 2], ap[m - 2]);
-        }
-        (bc[m], bst[m], bp[m]) = (c + dist[m], s, p);
+    for i in 2..len {
+        let m = min(ac[i - 2], min(ac[i - 1], ac[i]));
+        let (s, p) = pick(
+            m,
+            &[
+                (ac[i], ast[i], ap[i]),
+                (ac[i - 1], ast[i - 1], ap[i - 1]),
+                (ac[i - 2], ast[i - 2], ap[i - 2]),
+            ],
+        );
+        (bc[i], bst[i], bp[i]) = (m + dist[i], s, p);
     }
 }

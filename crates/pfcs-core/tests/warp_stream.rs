@@ -109,11 +109,18 @@ fn case(
     for _ in 0..rng.below(3) {
         classes.push(rng.below(n_classes));
     }
+    // a quarter of the cases on a coarse grid without noise: exact ties everywhere
+    let grid = rng.below(4) == 0;
     let templates: Vec<Array2<f64>> = classes
         .iter()
         .map(|_| {
             let n = rng.range(5, 24);
-            walk(rng, n, d)
+            let y = walk(rng, n, d);
+            if grid {
+                y.mapv(|v| (2.0 * v).round())
+            } else {
+                y
+            }
         })
         .collect();
     let mut seq: Vec<usize> = match occurrence {
@@ -127,7 +134,11 @@ fn case(
     if occurrence != Occurrence::Repeat {
         rng.shuffle(&mut seq);
     }
-    let noise = [0.0, 0.05, 0.5, 2.0][rng.below(4)];
+    let noise = if grid {
+        0.0
+    } else {
+        [0.0, 0.05, 0.5, 2.0][rng.below(4)]
+    };
     let parts: Vec<Array2<f64>> = seq
         .iter()
         .map(|&c| {
