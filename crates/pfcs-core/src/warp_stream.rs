@@ -181,6 +181,10 @@ pub struct WarpStream {
     feature_row: Vec<f64>,
     block_row: Vec<f64>,
     peak_records: usize,
+    /// Beam width (see [`WarpStream::with_beam`]); `None`: exact.
+    beam: Option<f64>,
+    /// The beam's unit: the longest template's frames times the frames' variance.
+    unit: f64,
 }
 
 impl WarpStream {
@@ -380,7 +384,20 @@ impl WarpStream {
             feature_row: Vec::with_capacity(dc),
             block_row: vec![0.0; dc],
             peak_records: 0,
+            beam: None,
+            unit: 0.0,
         };
+        let max_frames = stream.lens.iter().copied().max().unwrap_or(1) as f64;
+        let n = stream.columns[0].len() as f64;
+        let variance: f64 = stream
+            .columns
+            .iter()
+            .map(|col| {
+                let mean = col.iter().sum::<f64>() / n;
+                col.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n
+            })
+            .sum();
+        stream.unit = max_frames * variance;
         stream.reset();
         Ok(stream)
     }
@@ -404,6 +421,18 @@ impl WarpStream {
         if let Some(f) = &mut self.features {
             f.prev = None;
         }
+    }
+
+    /// With a beam: after every block, hypotheses whose cost exceeds the best one's by more
+    /// than `beam` times the longest template's frames times the variance of the template
+    /// frames (what `beam` templates cost against a constant) are dropped. Without a beam (the default)
+    /// the stream is exact (equal to offline), but a hypothesis may stay alive as long as
+    /// the stream (a template may be slowed down without bound), so a segment may only be
+    /// final at [`WarpStream::finish`]; the beam bounds the delay, and the result equals the
+    /// offline one whenever the optimal chain never falls out of the beam.
+    pub fn with_beam(mut self, beam: Option<f64>) -> Self {
+        self.beam = beam.filter(|b| *b >= 0.0 && b.is_finite());
+        self
     }
 
     /// The columns a pushed sample must have.
@@ -670,6 +699,9 @@ impl WarpStream {
         std::mem::swap(&mut self.start, &mut self.next_start);
         std::mem::swap(&mut self.ptr, &mut self.next_ptr);
         self.blocks += 1;
+        if let Some(beam) = self.beam {
+            self.prune(beam);
+        }
         for s in 0..self.states {
             let r = self.new_row[s];
             self.end_cost[s] = self.new_cost[s];
@@ -681,6 +713,26 @@ impl WarpStream {
                 let (template, parent) = (row.template, self.ptr[last]);
                 self.alloc(template, self.blocks, self.new_cost[s], parent)
             };
+        }
+    }
+
+    /// Drops the cells and ends beyond the beam.
+    fn prune(&mut self, beam: f64) {
+        let best = self.cost.iter().fold(f64::INFINITY, |m, &c| m.min(c));
+        if !best.is_finite() {
+            return;
+        }
+        let limit = best + beam * self.unit;
+        for c in self.cost.iter_mut() {
+            if *c > limit {
+                *c = f64::INFINITY;
+            }
+        }
+        for (c, r) in self.new_cost.iter_mut().zip(self.new_row.iter_mut()) {
+            if *c > limit {
+                *c = f64::INFINITY;
+                *r = usize::MAX;
+            }
         }
     }
 

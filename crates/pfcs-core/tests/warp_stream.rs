@@ -283,6 +283,43 @@ fn memory_is_bounded_and_segments_come_out_during_a_long_stream() {
     // bounded by the cells, not by the length
     assert!(live_max <= 2 * stream.cells() + 16, "{live_max} records");
     assert!(delays.iter().all(|&d| d < 400), "{:?}", delays.iter().max());
+    delays.sort();
+    eprintln!(
+        "{total} samples, {} segments emitted before the end: delay median {}, max {} samples; \
+         at most {live_max} records for {} cells",
+        delays.len(),
+        delays[delays.len() / 2],
+        delays.last().unwrap(),
+        stream.cells()
+    );
+}
+
+#[test]
+fn a_wide_beam_changes_nothing_on_clear_cases() {
+    let mut rng = Rng(11);
+    let mut same_count = 0;
+    for _ in 0..60 {
+        let (templates, classes, demo, _) = case(&mut rng, Occurrence::Repeat);
+        let views: Vec<_> = templates.iter().map(|y| y.view()).collect();
+        let warper = Warper {
+            occurrence: Occurrence::Repeat,
+            stride: 1,
+            runner_up: false,
+            ..Default::default()
+        };
+        let Ok(offline) = warper.segment(demo.view(), &views, &classes) else {
+            continue;
+        };
+        let mut stream = WarpStream::new(&warper, &views, &classes)
+            .unwrap()
+            .with_beam(Some(1e6));
+        let (got, tail) = stream_all(&mut rng, &mut stream, &demo);
+        let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
+        online.extend(tail.unwrap());
+        same(&offline, &online).unwrap();
+        same_count += 1;
+    }
+    assert!(same_count > 40);
 }
 
 #[test]
