@@ -548,6 +548,12 @@ impl WarpStream {
         if best == NONE || !cost.is_finite() {
             let (t, s) = (self.samples, self.stride);
             self.reset();
+            if let Some(b) = self.beam {
+                return Err(Error::ShapeMismatch(format!(
+                    "no chain of the occurrence survived the beam ({b}) to the end of the \
+                     {t} samples; widen the beam or stream without one"
+                )));
+            }
             return Err(Error::ShapeMismatch(format!(
                 "the demonstration ({t} samples) is too short to be explained by the \
                  sub-tasks: warping lets it run at most twice as fast as a sub-task, so it \
@@ -716,7 +722,8 @@ impl WarpStream {
         }
     }
 
-    /// Drops the cells and ends beyond the beam.
+    /// Drops the cells beyond the beam (the ends of the block are kept: the chain may end
+    /// here).
     fn prune(&mut self, beam: f64) {
         let best = self.cost.iter().fold(f64::INFINITY, |m, &c| m.min(c));
         if !best.is_finite() {
@@ -726,12 +733,6 @@ impl WarpStream {
         for c in self.cost.iter_mut() {
             if *c > limit {
                 *c = f64::INFINITY;
-            }
-        }
-        for (c, r) in self.new_cost.iter_mut().zip(self.new_row.iter_mut()) {
-            if *c > limit {
-                *c = f64::INFINITY;
-                *r = usize::MAX;
             }
         }
     }
