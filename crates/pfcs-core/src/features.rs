@@ -196,7 +196,7 @@ fn feature(x: &ArrayView2<f64>, k: usize, c: usize, change: bool, f: Scaler) -> 
 /// mean; 1 where that is 0 or not finite (the data gives no unit to measure it in; the
 /// inputs are then at the scale of `invariant_scaled`, so that 1 is a fixed power of two
 /// times the largest input value, whatever the input's units).
-fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f64 {
+pub(crate) fn spread(templates: &[ArrayView2<f64>], cols: &Range<usize>, change: bool) -> f64 {
     let n: usize = templates.iter().map(|y| y.nrows()).sum();
     if n == 0 {
         return 1.0;
