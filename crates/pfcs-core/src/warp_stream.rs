@@ -200,6 +200,8 @@ pub struct WarpStream {
     path: Vec<u32>,
     /// Blocks at which the fixed lag decided something, and the cells it dropped.
     forced: (usize, usize),
+    /// Whether the last finish cut the chain short (see [`WarpStream::cut_short`]).
+    cut: bool,
     block_row: Vec<f64>,
     peak_records: usize,
     /// Beam width (see [`WarpStream::with_beam`]); `None`: exact.
@@ -428,6 +430,7 @@ impl WarpStream {
             lag_pass: 0,
             path: Vec::new(),
             forced: (0, 0),
+            cut: false,
             block_row: vec![0.0; dc],
             peak_records: 0,
             beam: None,
@@ -618,7 +621,7 @@ impl WarpStream {
             self.reset();
             return Err(Error::EmptyDemo);
         }
-        let (best, cost) = self
+        let (mut best, cost) = self
             .accept
             .iter()
             .fold((NONE, f64::INFINITY), |(br, bc), &s| {
@@ -628,20 +631,22 @@ impl WarpStream {
                     (br, bc)
                 }
             });
-        if best == NONE || !cost.is_finite() {
+        self.cut = false;
+        if (best == NONE || !cost.is_finite()) && self.forced.0 > 0 {
+            // The fixed lag decided a prefix no chain of the occurrence completes here: the
+            // best hypothesis ends where it is, its last template partly traversed.
+            if let Some(r) = self.cut_short_end() {
+                best = r;
+                self.cut = true;
+            }
+        }
+        if best == NONE || (!cost.is_finite() && !self.cut) {
             let (t, s) = (self.samples, self.stride);
             self.reset();
             if let Some(b) = self.beam {
                 return Err(Error::ShapeMismatch(format!(
                     "no chain of the occurrence survived the beam ({b}) to the end of the \
                      {t} samples; widen the beam or stream without one"
-                )));
-            }
-            if let Some(d) = self.max_delay.filter(|_| self.forced.0 > 0) {
-                return Err(Error::ShapeMismatch(format!(
-                    "the segments decided with the maximum delay ({d} samples) leave no chain \
-                     of the occurrence that ends with the {t} samples; raise the maximum \
-                     delay or stream without one"
                 )));
             }
             return Err(Error::ShapeMismatch(format!(
@@ -666,6 +671,32 @@ impl WarpStream {
         }
         self.reset();
         Ok(out)
+    }
+
+    /// A record ending the best cell's hypothesis at the last block, wherever in its
+    /// template it is (`None` if no cell is finite).
+    fn cut_short_end(&mut self) -> Option<u32> {
+        let (mut best, mut best_cost) = (usize::MAX, f64::INFINITY);
+        for (i, &c) in self.cost.iter().enumerate() {
+            if c < best_cost {
+                (best, best_cost) = (i, c);
+            }
+        }
+        if best == usize::MAX {
+            return None;
+        }
+        let row = self.rows.partition_point(|r| r.offset <= best) - 1;
+        let template = self.rows[row].template;
+        Some(self.alloc(template, self.blocks, best_cost, self.ptr[best]))
+    }
+
+    /// Whether the last [`WarpStream::finish`] had to cut the chain short: with a maximum
+    /// delay, when the segments decided leave no chain of the occurrence that ends with the
+    /// last sample, the best hypothesis is ended where it is: its last segment's template
+    /// is then only partly traversed (and with `Once` classes it had not reached yet are
+    /// missing). Never without a maximum delay.
+    pub fn cut_short(&self) -> bool {
+        self.cut
     }
 
     fn segment(&self, before: u32, r: u32) -> WarpSegment {

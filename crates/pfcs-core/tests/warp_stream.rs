@@ -353,3 +353,198 @@ fn bad_input_is_an_error() {
     assert!(s.finish().is_err()); // too short for the template
     assert_eq!(s.samples_seen(), 0);
 }
+
+/// The chain states of a warper's chain (for the fixed lag's bound on the live records).
+fn states(warper: &Warper, n_classes: usize) -> usize {
+    match (&warper.order, warper.occurrence) {
+        (_, Occurrence::Repeat) => 1,
+        (Some(o), _) => o.len() + 1,
+        (None, _) => 1 << n_classes,
+    }
+}
+
+fn total(segs: &[WarpSegment]) -> f64 {
+    segs.iter().map(|s| s.cost).sum()
+}
+
+/// The cases of the fixed-lag tests: every occurrence, with and without a known order.
+fn lag_cases(rng: &mut Rng, n: usize) -> Vec<(Warper, Vec<Array2<f64>>, Vec<usize>, Array2<f64>)> {
+    let mut out = Vec::new();
+    for case_no in 0..n {
+        let occurrence = [Occurrence::Repeat, Occurrence::Once, Occurrence::Subset][case_no % 3];
+        let (templates, classes, demo, seq) = case(rng, occurrence);
+        let order = (occurrence == Occurrence::Once && rng.unit() < 0.5).then(|| seq.clone());
+        let warper = Warper {
+            occurrence,
+            stride: rng.range(1, 4),
+            order,
+            runner_up: false,
+            ..Default::default()
+        };
+        out.push((warper, templates, classes, demo));
+    }
+    out
+}
+
+#[test]
+fn a_max_delay_of_the_length_or_more_equals_the_offline_warp() {
+    let mut rng = Rng(42);
+    let mut compared = 0;
+    for (i, (warper, templates, classes, demo)) in lag_cases(&mut rng, 200).into_iter().enumerate()
+    {
+        let views: Vec<_> = templates.iter().map(|y| y.view()).collect();
+        let Ok(offline) = warper.segment(demo.view(), &views, &classes) else {
+            continue;
+        };
+        let d = demo.nrows() + rng.below(3);
+        let mut stream = WarpStream::new(&warper, &views, &classes)
+            .unwrap()
+            .with_max_delay(Some(d));
+        let (got, tail) = stream_all(&mut rng, &mut stream, &demo);
+        let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
+        online.extend(tail.unwrap());
+        same(&offline, &online).unwrap_or_else(|e| panic!("case {i} max delay {d}: {e}"));
+        assert_eq!(stream.forced(), (0, 0));
+        compared += 1;
+    }
+    assert!(compared > 150, "{compared}");
+}
+
+#[test]
+fn with_a_max_delay_every_segment_comes_within_it_and_the_segments_tile_the_stream() {
+    let mut rng = Rng(5);
+    let (mut checked, mut beyond, mut differ, mut failed) = (0, 0, 0, 0);
+    for (i, (warper, templates, classes, demo)) in lag_cases(&mut rng, 240).into_iter().enumerate()
+    {
+        let views: Vec<_> = templates.iter().map(|y| y.view()).collect();
+        let Ok(offline) = warper.segment(demo.view(), &views, &classes) else {
+            continue;
+        };
+        let n_classes = classes.iter().max().unwrap() + 1;
+        let t = demo.nrows();
+        let stride = warper.stride;
+        // the exact stream's delays, to know whether the bound below says anything
+        let mut exact = WarpStream::new(&warper, &views, &classes).unwrap();
+        let mut exact_delay = Vec::new();
+        for row in demo.rows() {
+            for s in exact.push(row.as_slice().unwrap()).unwrap() {
+                exact_delay.push((s.stop, exact.samples_seen() - s.stop));
+            }
+        }
+        exact_delay.extend(exact.finish().unwrap().iter().map(|s| (s.stop, t - s.stop)));
+        let d: usize = [1, 2, 3, 5, 8, 13, 30][i % 7];
+        let bound = d.div_ceil(stride).max(1) * stride; // <= d + stride - 1
+        beyond += exact_delay.iter().filter(|&&(_, e)| e > bound).count();
+        let mut stream = WarpStream::new(&warper, &views, &classes)
+            .unwrap()
+            .with_max_delay(Some(d));
+        let most = 1 + states(&warper, n_classes) * d.div_ceil(stride).max(1);
+        let mut got: Vec<(WarpSegment, usize)> = Vec::new();
+        for row in demo.rows() {
+            let segs = stream.push(row.as_slice().unwrap()).unwrap();
+            got.extend(segs.into_iter().map(|s| (s, stream.samples_seen())));
+            let live = stream.records().0;
+            assert!(live <= most, "case {i}: {live} records live, bound {most}");
+        }
+        let rest = stream.finish().unwrap();
+        let cut = stream.cut_short();
+        failed += cut as usize;
+        got.extend(rest.into_iter().map(|s| (s, t)));
+        // emitted in order, tiling 0..T, each within the delay bound
+        let mut at = 0;
+        let mut last_emit = 0;
+        for (s, emitted) in &got {
+            assert_eq!(s.start, at, "case {i}: {got:?}");
+            assert!(s.stop > s.start && s.stop <= t);
+            assert!(*emitted >= last_emit && *emitted >= s.stop);
+            assert!(
+                emitted - s.stop <= bound && bound < d + stride,
+                "case {i} d {d} stride {stride}: segment {}..{} emitted at {emitted}",
+                s.start,
+                s.stop
+            );
+            at = s.stop;
+            last_emit = *emitted;
+        }
+        assert_eq!(at, t, "case {i}");
+        let online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
+        assert!(online.iter().all(|s| s.cost >= 0.0));
+        if cut {
+            // ended partway through the last template: no chain of the occurrence is left
+            assert!(stream.forced().0 > 0);
+            continue;
+        }
+        // a chain of the occurrence, never better than the optimum
+        let used: Vec<usize> = online.iter().map(|s| s.class).collect();
+        let mut distinct = used.clone();
+        distinct.sort();
+        distinct.dedup();
+        match warper.occurrence {
+            Occurrence::Once => assert_eq!(distinct.len(), n_classes, "case {i}"),
+            Occurrence::Subset => assert_eq!(distinct.len(), used.len(), "case {i}"),
+            Occurrence::Repeat => {}
+        }
+        if let Some(order) = &warper.order {
+            assert_eq!(&used, order, "case {i}");
+        }
+        assert!(
+            total(&online) >= total(&offline) * (1.0 - 1e-9) - 1e-12,
+            "case {i}: {} below the optimum {}",
+            total(&online),
+            total(&offline)
+        );
+        differ += same(&offline, &online).is_err() as usize;
+        checked += 1;
+    }
+    eprintln!(
+        "{checked} cases: {beyond} exact segments later than the bound, {differ} chains \
+         differ from offline, {failed} cut short at the end"
+    );
+    assert!(checked > 150, "{checked}");
+    assert!(beyond > 20, "the bound never binds: {beyond}");
+    assert!(differ > 0, "the fixed lag never changed a chain");
+    assert!(failed * 5 < checked, "{failed} of {checked} cut short");
+}
+
+#[test]
+fn a_small_max_delay_decides_too_early_where_the_end_tells_otherwise() {
+    // A: flat at 0; B: flat at 1; C: flat at 0, then flat at 2. The demonstration is
+    // 0 (10 samples), 1 (4), 2 (10): after the first 1s, "A then B" is the best so far
+    // (cost 0), but only C explains the 2s that follow. The exact stream (and offline)
+    // waits and takes C (cost 4: the 1s against 0 or 2); with a delay of 2 samples the
+    // boundary after A is decided at sample 12, C from the start is dropped, and the best
+    // chain left is A then C started at 10 (its 0s against the 1s and one 2: cost 8).
+    let flat = |n: usize, v: f64| Array2::from_elem((n, 1), v);
+    let a = flat(10, 0.0);
+    let b = flat(10, 1.0);
+    let c = ndarray::concatenate![ndarray::Axis(0), flat(10, 0.0), flat(10, 2.0)];
+    let demo = ndarray::concatenate![ndarray::Axis(0), flat(10, 0.0), flat(4, 1.0), flat(10, 2.0)];
+    let views = [a.view(), b.view(), c.view()];
+    let warper = Warper {
+        occurrence: Occurrence::Repeat,
+        stride: 1,
+        runner_up: false,
+        ..Default::default()
+    };
+    let offline = warper.segment(demo.view(), &views, &[0, 1, 2]).unwrap();
+    let run = |d: Option<usize>| {
+        let mut s = WarpStream::new(&warper, &views, &[0, 1, 2])
+            .unwrap()
+            .with_max_delay(d);
+        let mut out = s.push_many(demo.view()).unwrap();
+        out.extend(s.finish().unwrap());
+        (out, s.forced())
+    };
+    let (exact, _) = run(None);
+    same(&offline, &exact).unwrap();
+    assert_eq!(total(&offline), 4.0);
+    assert_eq!(offline.last().unwrap().class, 2);
+    let (late, forced) = run(Some(2));
+    let got: Vec<_> = late.iter().map(|s| (s.class, s.start, s.stop)).collect();
+    assert_eq!(got, vec![(0, 0, 10), (2, 10, 24)], "{late:?}");
+    assert_eq!(total(&late), 8.0);
+    assert!(forced.0 > 0 && forced.1 > 0, "{forced:?}");
+    // a delay that sees the 2s keeps the optimum
+    let (wide, _) = run(Some(14));
+    same(&offline, &wide).unwrap();
+}
