@@ -5,17 +5,22 @@
 //! cargo run --release -p pfcs-core --example stream_warp -- \
 //!     --template NAME=FILE [--template NAME=FILE ...] \
 //!     [--occurrence subset|once|repeat] [--order NAME,NAME,...] [--stride N] \
-//!     [--features auto|raw] [--beam B] [--stats] [--compare] < DEMO
+//!     [--features auto|raw] [--max-delay N] [--beam B] [--stats] [--compare] < DEMO
 //! ```
 //!
 //! Files and stdin: one sample per row, values separated by commas, semicolons, tabs or
 //! spaces; blank lines, lines starting with `#` and a header row that is not all numbers are
 //! skipped. Templates with the same NAME are one class. `--stride 0` (the default) is the
-//! automatic stride. `--beam B` drops hypotheses more than `B` templates' worth of cost
-//! behind the best (see [`WarpStream::with_beam`]): without it the stream is exact but a
-//! segment may only be final at the end. `--stats` prints, at the end, each segment's delay (samples pushed when
-//! it was emitted minus its stop), the time per sample and the records held; `--compare`
-//! also segments the whole recording offline (the same chain and features, without the vote) and says whether the two agree.
+//! automatic stride. Without `--max-delay` or `--beam` the stream is exact (equal to the
+//! offline warp) but a segment may only be final at the end. `--max-delay N` decides every
+//! boundary `N` samples after it (fixed-lag decoding, [`WarpStream::with_max_delay`]): each
+//! segment is printed at most `N + stride - 1` samples after its stop, and may differ from
+//! the offline one. `--beam B` drops hypotheses more than `B` templates' worth of cost
+//! behind the best ([`WarpStream::with_beam`]). `--stats` prints, at the end, the delays
+//! (samples pushed when a segment was emitted minus its stop), the time per sample and the
+//! records held; `--compare` also segments the whole recording offline (the same chain and
+//! features, without the vote) and prints whether the two are identical and the fraction
+//! of samples given the same class (exact stream: a difference is an error).
 
 use std::io::BufRead;
 use std::process::ExitCode;
@@ -26,7 +31,7 @@ use pfcs_core::{Features, Occurrence, WarpSegment, WarpSegmenter, WarpStream, Wa
 
 const USAGE: &str = "usage: stream_warp --template NAME=FILE [--template NAME=FILE ...] \
 [--occurrence subset|once|repeat] [--order NAME,NAME,...] [--stride N] [--features auto|raw] \
-[--stats] [--compare] < DEMO";
+[--max-delay N] [--beam B] [--stats] [--compare] < DEMO";
 
 /// The numbers of a line, `None` if it is blank, a comment or not all numbers.
 fn numbers(line: &str) -> Option<Vec<f64>> {
@@ -59,6 +64,7 @@ struct Args {
     stats: bool,
     compare: bool,
     beam: Option<f64>,
+    max_delay: Option<usize>,
 }
 
 fn parse() -> Result<Args, String> {
@@ -71,6 +77,7 @@ fn parse() -> Result<Args, String> {
         stats: false,
         compare: false,
         beam: None,
+        max_delay: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -86,6 +93,9 @@ fn parse() -> Result<Args, String> {
             "--stride" => args.stride = value()?.parse().map_err(|_| "--stride takes a number")?,
             "--features" => args.features = value()?.parse().map_err(|e| format!("{e}"))?,
             "--beam" => args.beam = Some(value()?.parse().map_err(|_| "--beam takes a number")?),
+            "--max-delay" => {
+                args.max_delay = Some(value()?.parse().map_err(|_| "--max-delay takes a number")?)
+            }
             "--stats" => args.stats = true,
             "--compare" => args.compare = true,
             "-h" | "--help" => return Err(USAGE.into()),
@@ -135,7 +145,8 @@ fn run() -> Result<(), String> {
     let views: Vec<_> = templates.iter().map(|y| y.view()).collect();
     let mut stream = WarpStream::with_features(&warper, &views, &classes, args.features, &[])
         .map_err(|e| e.to_string())?
-        .with_beam(args.beam);
+        .with_beam(args.beam)
+        .with_max_delay(args.max_delay);
     eprintln!(
         "{} templates, {} classes, stride {}, {} cells; reading samples from stdin",
         templates.len(),
@@ -180,6 +191,12 @@ fn run() -> Result<(), String> {
         show(&s, "at finish");
         all.push((s, t));
     }
+    if stream.cut_short() {
+        println!(
+            "the decided segments left no chain of the occurrence ending with the last sample: \
+             the last segment's template is only partly traversed"
+        );
+    }
     if args.stats {
         let mut delays: Vec<usize> = all.iter().map(|(s, at)| at - s.stop).collect();
         let before_end = all.iter().filter(|(s, _)| s.stop < t).count();
@@ -199,6 +216,15 @@ fn run() -> Result<(), String> {
             median(&early),
             early.last().copied().unwrap_or(0)
         );
+        if let Some(d) = args.max_delay {
+            let (blocks, cells) = stream.forced();
+            println!(
+                "max delay {d} (bound {} samples with stride {}): decided against a live \
+                 hypothesis at {blocks} blocks, dropping {cells} cells",
+                d.div_ceil(stream.stride()).max(1) * stream.stride(),
+                stream.stride()
+            );
+        }
         println!(
             "time {:.3} us/sample ({:.1} ms for {t} samples, finish {:.3} ms); records held \
              at most {peak} for {} cells",
@@ -224,12 +250,30 @@ fn run() -> Result<(), String> {
             && offline.iter().zip(&all).all(|(a, (b, _))| {
                 key(a) == key(b) && (a.cost - b.cost).abs() <= 1e-9 * a.cost.abs().max(1e-300)
             });
-        println!(
-            "offline warp (same chain, whole recording): {}",
-            if same { "identical" } else { "DIFFERENT" }
+        // per sample, the class each gives it
+        let labels = |segs: &mut dyn Iterator<Item = &WarpSegment>| {
+            let mut l = vec![usize::MAX; t];
+            for s in segs {
+                l[s.start..s.stop].fill(s.class);
+            }
+            l
+        };
+        let (a, b) = (
+            labels(&mut offline.iter()),
+            labels(&mut all.iter().map(|(s, _)| s)),
         );
-        if !same {
-            return Err("the stream differs from the offline warp".into());
+        let agree = a.iter().zip(&b).filter(|(p, q)| p == q).count();
+        let cost = |v: &mut dyn Iterator<Item = f64>| v.sum::<f64>();
+        println!(
+            "offline warp (same chain, whole recording): {}; same class on {agree} of {t} \
+             samples ({:.2}%); chain cost {:.6} online, {:.6} offline",
+            if same { "identical" } else { "DIFFERENT" },
+            100.0 * agree as f64 / t.max(1) as f64,
+            cost(&mut all.iter().map(|(s, _)| s.cost)),
+            cost(&mut offline.iter().map(|s| s.cost)),
+        );
+        if !same && args.max_delay.is_none() && args.beam.is_none() {
+            return Err("the exact stream differs from the offline warp".into());
         }
     }
     Ok(())

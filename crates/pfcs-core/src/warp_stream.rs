@@ -41,9 +41,27 @@
 //!
 //! # Delay
 //!
-//! A segment is emitted once no live hypothesis disagrees about it: usually well within the
-//! next segment. Measured on the table-setting task (see `docs/beyond.md` and the example
-//! `stream_warp`).
+//! Exact, a segment is emitted once no live hypothesis disagrees about it: on clear data
+//! well within the next segment, but with no bound, since a template may be slowed down
+//! without bound and so the hypothesis "the earlier template is still going" may stay alive
+//! to the end (on the table-setting recordings segments became final 2,800-6,200 samples
+//! after their stop, median, with `repeat`, `subset` or a known order). [`WarpStream::with_max_delay`] bounds it by fixed-lag
+//! decoding: every boundary older than the lag is decided by the current best hypothesis
+//! and the hypotheses that disagree are dropped, so each segment comes at most
+//! `max_delay + stride - 1` samples after its stop and the live boundary records are at most
+//! `1 + S ⌈max_delay / stride⌉` (`S` chain states), at the price of optimality: the result
+//! may differ from the offline one. Measured on the table-setting task in `docs/beyond.md`
+//! (the example `stream_warp`, `--max-delay`).
+//!
+//! # Scale
+//!
+//! As offline, the programme runs on the inputs times the power of two that brings the
+//! largest `|value|` into `[1, 2)`, here of the templates (the recording is not known in
+//! advance; offline it is the largest of both, and another power of two changes no
+//! comparison, see `scale.rs`), and the costs are scaled back. So the stream equals offline
+//! for data times any power of two, except where a recording's values leave float64's range
+//! at the templates' scale (more than about `2^500` times the templates' largest value) or
+//! a channel whose templates have no spread is divided by a different power of two.
 
 use std::ops::Range;
 

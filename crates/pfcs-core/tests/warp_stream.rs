@@ -57,13 +57,15 @@ fn warped(rng: &mut Rng, y: &Array2<f64>, noise: f64) -> Array2<f64> {
     out
 }
 
+/// What a stream emitted, with the samples seen when it did, and its finish's result.
+type Streamed = (Vec<(WarpSegment, usize)>, Result<Vec<WarpSegment>, Error>);
+
+/// A warper, templates, their classes and a demonstration.
+type LagCase = (Warper, Vec<Array2<f64>>, Vec<usize>, Array2<f64>);
+
 /// Pushes `demo` in random chunks (single samples or `push_many`), returning everything
 /// emitted with the samples seen when it was, and the finish's result.
-fn stream_all(
-    rng: &mut Rng,
-    stream: &mut WarpStream,
-    demo: &Array2<f64>,
-) -> (Vec<(WarpSegment, usize)>, Result<Vec<WarpSegment>, Error>) {
+fn stream_all(rng: &mut Rng, stream: &mut WarpStream, demo: &Array2<f64>) -> Streamed {
     let mut got = Vec::new();
     let mut k = 0;
     while k < demo.nrows() {
@@ -368,7 +370,7 @@ fn total(segs: &[WarpSegment]) -> f64 {
 }
 
 /// The cases of the fixed-lag tests: every occurrence, with and without a known order.
-fn lag_cases(rng: &mut Rng, n: usize) -> Vec<(Warper, Vec<Array2<f64>>, Vec<usize>, Array2<f64>)> {
+fn lag_cases(rng: &mut Rng, n: usize) -> Vec<LagCase> {
     let mut out = Vec::new();
     for case_no in 0..n {
         let occurrence = [Occurrence::Repeat, Occurrence::Once, Occurrence::Subset][case_no % 3];
