@@ -517,9 +517,10 @@ impl WarpStream {
     /// state and block, and only those after the last decided boundary stay), so the memory
     /// is constant per sample: the cells plus that. What it gives up: optimality. A
     /// decision is final even where the rest of the recording would have preferred another
-    /// chain, so the result may differ from the offline one (and from `None`); with
-    /// `Once` or a known order, a decided prefix may leave too little of a short recording
-    /// for the classes still missing, and [`WarpStream::finish`] then fails. With `d` at
+    /// chain, so the result may differ from the offline one (and from `None`); where the
+    /// decided prefix leaves no chain of the occurrence that ends with the last sample (too
+    /// little left, or with `Once` classes not reached yet), [`WarpStream::finish`] ends the
+    /// best hypothesis where it is ([`WarpStream::cut_short`]). With `d` at
     /// least the recording's length nothing is ever decided early and the result is the
     /// exact one. `None` (the default): exact decoding, equal to offline, no delay bound.
     pub fn with_max_delay(mut self, max_delay: Option<usize>) -> Self {

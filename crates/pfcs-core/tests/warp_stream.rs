@@ -550,3 +550,57 @@ fn a_small_max_delay_decides_too_early_where_the_end_tells_otherwise() {
     let (wide, _) = run(Some(14));
     same(&offline, &wide).unwrap();
 }
+
+#[test]
+fn the_stream_equals_offline_on_data_times_extreme_powers_of_two() {
+    // At 2^-600 every squared distance underflows and at 2^600 overflows unless the stream
+    // computes at the templates' scale, as offline does at the inputs'.
+    let mut rng = Rng(99);
+    let key = |v: &[WarpSegment]| -> Vec<(usize, usize, usize, usize)> {
+        v.iter()
+            .map(|s| (s.class, s.template, s.start, s.stop))
+            .collect()
+    };
+    let mut compared = 0;
+    for case_no in 0..60 {
+        let occurrence = [Occurrence::Repeat, Occurrence::Once, Occurrence::Subset][case_no % 3];
+        let (templates, classes, demo, _) = case(&mut rng, occurrence);
+        let warper = Warper {
+            occurrence,
+            stride: rng.range(1, 3),
+            runner_up: false,
+            ..Default::default()
+        };
+        for k in [-600, 600] {
+            let f = 2f64.powi(k);
+            let ys: Vec<Array2<f64>> = templates.iter().map(|y| y * f).collect();
+            let x = &demo * f;
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let Ok(offline) = warper.segment_unscaled(x.view(), &views, &classes) else {
+                continue;
+            };
+            let mut raw = WarpStream::new(&warper, &views, &classes).unwrap();
+            let mut online = raw.push_many(x.view()).unwrap();
+            online.extend(raw.finish().unwrap());
+            assert_eq!(key(&offline), key(&online), "case {case_no} 2^{k}");
+            let seg = WarpSegmenter {
+                warper: warper.clone(),
+                vote: false,
+                features: Features::Auto,
+                channels: vec![],
+            };
+            let offline = seg.segment_unscaled(x.view(), &views, &classes).unwrap();
+            let mut auto =
+                WarpStream::with_features(&warper, &views, &classes, Features::Auto, &[]).unwrap();
+            let mut online = auto.push_many(x.view()).unwrap();
+            online.extend(auto.finish().unwrap());
+            assert_eq!(
+                key(&offline),
+                key(&online),
+                "features, case {case_no} 2^{k}"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared > 80, "{compared}");
+}
