@@ -197,6 +197,7 @@ fn spread(templates: &[Array2<f64>], columns: Range<usize>, factor: &[f64]) -> f
 /// and how far from it counts as away: [`SAME_STATE`] of its median extent within a
 /// template, the tolerance that made it one state. A gripper is away from rest while it
 /// holds an object.
+#[derive(Clone, Debug)]
 struct Rest {
     cols: Range<usize>,
     at: Vec<f64>,
@@ -251,7 +252,7 @@ fn extent(y: &ArrayView2<f64>, cols: &Range<usize>) -> f64 {
 }
 
 /// One output column: a value, a change, or a channel's distance travelled while held.
-#[derive(Clone)]
+#[derive(Clone, Debug)]
 enum Column {
     Value(usize),
     Change(usize),
@@ -262,6 +263,7 @@ enum Column {
 
 /// The columns of every channel, the rests that define "held", and the divisor of each
 /// column.
+#[derive(Clone, Debug)]
 struct Plan {
     columns: Vec<Column>,
     rests: Vec<Rest>,
@@ -417,6 +419,17 @@ pub(crate) fn invariant_scaled(
     groups: &[Range<usize>],
     unit: Scaler,
 ) -> (Array2<f64>, Vec<Array2<f64>>, Vec<Kind>, bool) {
+    let (plan, ys, kinds, several) = plan_scaled(demo, templates, groups, unit);
+    (plan.apply(&demo, unit), ys, kinds, several)
+}
+
+/// The [`Plan`] of [`invariant_scaled`] and the templates' features.
+fn plan_scaled(
+    demo: ArrayView2<f64>,
+    templates: &[ArrayView2<f64>],
+    groups: &[Range<usize>],
+    unit: Scaler,
+) -> (Plan, Vec<Array2<f64>>, Vec<Kind>, bool) {
     let every = 0..demo.ncols();
     let groups = if groups.is_empty() {
         std::slice::from_ref(&every)
@@ -499,7 +512,77 @@ pub(crate) fn invariant_scaled(
             }
         }
     }
-    (plan.apply(&demo, unit), ys, kinds, several)
+    (plan, ys, kinds, several)
+}
+
+/// The features of one sample at a time, as [`invariant`] forms them for a whole input
+/// (the same operations in the same order, so the same bits): for a stream.
+#[derive(Clone, Debug)]
+pub(crate) struct Online {
+    plan: Plan,
+    prev: Option<Vec<f64>>,
+    onset: Vec<f64>,
+    held: bool,
+}
+
+impl Online {
+    /// Back to before the first sample.
+    pub(crate) fn reset(&mut self) {
+        self.prev = None;
+        self.onset.clear();
+        self.held = false;
+    }
+
+    /// The features of the next sample `x` (its values already scaled as the templates').
+    pub(crate) fn push(&mut self, x: &[f64], out: &mut Vec<f64>) {
+        let away = self.plan.rests.iter().any(|r| r.away(x));
+        if away && !self.held {
+            self.onset.clear();
+            self.onset.extend_from_slice(x);
+        }
+        self.held = away;
+        out.clear();
+        for (col, &div) in self.plan.columns.iter().zip(&self.plan.divide) {
+            let v = match col {
+                Column::Value(c) => x[*c],
+                Column::Change(c) => match &self.prev {
+                    None => first_change(x[*c]),
+                    Some(p) => x[*c] - p[*c],
+                },
+                Column::Held(g, factor) if self.held => {
+                    let d2: f64 = g
+                        .clone()
+                        .map(|c| (x[c] - self.onset[c]) * (x[c] - self.onset[c]))
+                        .sum();
+                    d2.sqrt() * factor
+                }
+                Column::Held(..) => 0.0,
+            };
+            out.push(if div == 1.0 { v } else { v / div });
+        }
+        match &mut self.prev {
+            Some(p) => p.copy_from_slice(x),
+            None => self.prev = Some(x.to_vec()),
+        }
+    }
+}
+
+/// [`invariant_scaled`]'s templates, kinds and unitlessness for templates already scaled,
+/// and the [`Online`] features of the samples to come.
+pub(crate) fn online(
+    templates: &[ArrayView2<f64>],
+    groups: &[Range<usize>],
+) -> (Online, Vec<Array2<f64>>, Vec<Kind>, bool) {
+    let d = templates.first().map_or(0, |y| y.ncols());
+    let dummy = Array2::zeros((0, d));
+    let (plan, ys, kinds, several) = plan_scaled(dummy.view(), templates, groups, Scaler::new(0));
+    let online = Online {
+        plan,
+        prev: None,
+        onset: Vec::new(),
+        held: false,
+    };
+    (online, ys, kinds, several)
 }
 
 #[cfg(test)]

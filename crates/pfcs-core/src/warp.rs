@@ -395,7 +395,11 @@ fn no_alignment(t: usize, s: usize) -> Error {
 }
 
 /// A known order: only with `Once` (every class) or `Subset`, each class at most once.
-fn check_order(occurrence: Occurrence, order: Option<&[usize]>, n_classes: usize) -> Result<()> {
+pub(crate) fn check_order(
+    occurrence: Occurrence,
+    order: Option<&[usize]>,
+    n_classes: usize,
+) -> Result<()> {
     let Some(order) = order else {
         return Ok(());
     };
@@ -441,7 +445,7 @@ fn check_order(occurrence: Occurrence, order: Option<&[usize]>, n_classes: usize
 }
 
 /// Shapes, classes and values; returns the number of classes and the largest `|value|`.
-fn check(
+pub(crate) fn check(
     demo: ArrayView2<f64>,
     templates: &[ArrayView2<f64>],
     classes: &[usize],
