@@ -25,6 +25,14 @@ handwriting shapes 0.53. With a single template nothing can be compared and the 
 is differenced. Positions of templates that all start and end at one home pose keep their
 level (the templates then show that where the arm is is consistent).
 
+**The distance held**: where a level channel leaves its rest within the templates (a
+gripper closing on an object, further from the mean of the templates' first and last
+samples than :data:`SAME_START` of its extent), each changed channel gains one column: its
+distance from where it was when that began, 0 at rest -- how far the held object has been
+carried, which changes alone do not say (a warp may linger on a moving stretch). It weighs
+as one more column of its channel. :func:`invariant` then returns more columns than it was
+given.
+
 Each channel is then divided by its spread in the (transformed) templates, as
 :func:`pfcs.channels.combine` does, so no weight is chosen. The demonstration being
 segmented never enters a decision. The rule is computed by the core
@@ -75,7 +83,9 @@ def invariant(
 
     ``groups`` are the column slices of the channels (one slice covering every column for
     a plain array). Returns the transformed demonstration, templates and each channel's
-    kind. With several channels each is divided by its spread in the transformed templates.
+    kind. With several channels each is divided by its spread in the transformed templates,
+    and where one keeps its level and leaves its rest in the templates, each changed channel
+    is followed by one more column, its distance held (see the module docstring).
     """
     x, ys, kinds = _pfcs.invariant(demo, list(templates), [(g.start, g.stop) for g in groups])
     return x, ys, tuple(kinds)

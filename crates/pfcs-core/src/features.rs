@@ -14,6 +14,9 @@
 //! per-column range). On the table-setting templates the largest ratio is 0.0001 for the
 //! log gripper aperture and 0.50 for the position; over the LASA handwriting shapes 0.53.
 //! With fewer than two templates nothing can be compared and the channel is differenced.
+//! Where a level channel leaves its rest within the templates (a gripper holding an
+//! object), each changed channel gains its distance from where it was when that began
+//! (how far the object has been carried; changes alone do not say how far).
 //! With several channels each is then divided by its spread in the transformed templates,
 //! so no weight is chosen. The demonstration being segmented enters no decision.
 
