@@ -274,99 +274,64 @@ struct Plan {
 }
 
 impl Plan {
-    /// Input `x` (times `f`) as the plan's columns, column by column (tight loops; the
-    /// output is row-major): the rows where a hold began first, then each column.
+    /// Whether a sample (its values scaled) is away from every rest: an object held.
+    #[inline(always)]
+    fn away(&self, x: &[f64]) -> bool {
+        self.rests.iter().any(|r| r.away(x))
+    }
+
+    /// The features of one sample `x` (its values scaled) into `out`: `prev` is the sample
+    /// before it (none at the first), `onset` the sample where the current hold began (none
+    /// at rest). The one definition of the columns, offline ([`Plan::apply`]) and online
+    /// ([`Online::push`]): the same operations in the same order, so the same bits.
+    #[inline(always)]
+    fn row(&self, x: &[f64], prev: Option<&[f64]>, onset: Option<&[f64]>, out: &mut [f64]) {
+        for ((o, col), &div) in out.iter_mut().zip(&self.columns).zip(&self.divide) {
+            let v = match col {
+                Column::Value(c) => x[*c],
+                Column::Change(c) => match prev {
+                    None => first_change(x[*c]),
+                    Some(p) => x[*c] - p[*c],
+                },
+                Column::Held(g, factor) => match onset {
+                    None => 0.0,
+                    Some(b) => {
+                        let d2: f64 = g.clone().map(|c| (x[c] - b[c]) * (x[c] - b[c])).sum();
+                        d2.sqrt() * factor
+                    }
+                },
+            };
+            *o = if div == 1.0 { v } else { v / div };
+        }
+    }
+
+    /// Input `x` (times `f`) as the plan's columns: [`Plan::row`] sample by sample over the
+    /// flat row-major values.
     fn apply(&self, x: &ArrayView2<f64>, f: Scaler) -> Array2<f64> {
         let (t, d) = x.dim();
         let width = self.columns.len();
-        let x = x.as_standard_layout();
-        let xs = x.as_slice().expect("standard layout");
-        let v = |k: usize, c: usize| f.apply(xs[k * d + c]);
-        // per row: the row where the current hold began, or usize::MAX at rest
-        let onsets: Vec<usize> = if self.columns.iter().any(|c| matches!(c, Column::Held(..))) {
-            let mut row = vec![0.0; d];
-            let mut onset = usize::MAX;
-            (0..t)
-                .map(|k| {
-                    row.iter_mut().enumerate().for_each(|(c, r)| *r = v(k, c));
-                    onset = if !self.rests.iter().any(|r| r.away(&row)) {
-                        usize::MAX
-                    } else if onset == usize::MAX {
-                        k
-                    } else {
-                        onset
-                    };
-                    onset
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
         let mut out = vec![0.0; t * width];
-        for (j, (col, &div)) in self.columns.iter().zip(&self.divide).enumerate() {
-            let cells = out[j..].iter_mut().step_by(width);
-            if div == 1.0 {
-                // the same values without a division (x / 1 is x): the templates' first pass
-                self.unscaled(col, cells, &v, &onsets);
-                continue;
-            }
-            match col {
-                Column::Value(c) => cells.enumerate().for_each(|(k, o)| *o = v(k, *c) / div),
-                Column::Change(c) => cells.enumerate().for_each(|(k, o)| {
-                    *o = if k == 0 {
-                        first_change(v(0, *c))
-                    } else {
-                        v(k, *c) - v(k - 1, *c)
-                    } / div
-                }),
-                Column::Held(g, factor) => {
-                    cells.zip(&onsets).enumerate().for_each(|(k, (o, on))| {
-                        *o = match *on {
-                            usize::MAX => 0.0,
-                            b => {
-                                let d2: f64 = g
-                                    .clone()
-                                    .map(|c| (v(k, c) - v(b, c)) * (v(k, c) - v(b, c)))
-                                    .sum();
-                                d2.sqrt() * factor / div
-                            }
-                        }
-                    })
+        if d > 0 && width > 0 {
+            let x = x.as_standard_layout();
+            let xs = x.as_slice().expect("standard layout");
+            let (mut cur, mut prev, mut onset) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+            let mut held = false;
+            for (k, (r, o)) in xs
+                .chunks_exact(d)
+                .zip(out.chunks_exact_mut(width))
+                .enumerate()
+            {
+                cur.iter_mut().zip(r).for_each(|(c, &v)| *c = f.apply(v));
+                let away = self.away(&cur);
+                if away && !held {
+                    onset.copy_from_slice(&cur);
                 }
+                held = away;
+                self.row(&cur, (k > 0).then_some(&prev), held.then_some(&onset), o);
+                std::mem::swap(&mut cur, &mut prev);
             }
         }
         Array2::from_shape_vec((t, width), out).expect("rows x columns")
-    }
-
-    /// One column of [`Plan::apply`] with a divisor of 1.
-    fn unscaled<'a>(
-        &self,
-        col: &Column,
-        cells: impl Iterator<Item = &'a mut f64>,
-        v: &impl Fn(usize, usize) -> f64,
-        onsets: &[usize],
-    ) {
-        match col {
-            Column::Value(c) => cells.enumerate().for_each(|(k, o)| *o = v(k, *c)),
-            Column::Change(c) => cells.enumerate().for_each(|(k, o)| {
-                *o = if k == 0 {
-                    first_change(v(0, *c))
-                } else {
-                    v(k, *c) - v(k - 1, *c)
-                }
-            }),
-            Column::Held(g, factor) => cells.zip(onsets).enumerate().for_each(|(k, (o, &b))| {
-                *o = if b == usize::MAX {
-                    0.0
-                } else {
-                    let d2: f64 = g
-                        .clone()
-                        .map(|c| (v(k, c) - v(b, c)) * (v(k, c) - v(b, c)))
-                        .sum();
-                    d2.sqrt() * factor
-                }
-            }),
-        }
     }
 }
 
@@ -538,31 +503,16 @@ impl Online {
 
     /// The features of the next sample `x` (its values already scaled as the templates').
     pub(crate) fn push(&mut self, x: &[f64], out: &mut Vec<f64>) {
-        let away = self.plan.rests.iter().any(|r| r.away(x));
+        let away = self.plan.away(x);
         if away && !self.held {
             self.onset.clear();
             self.onset.extend_from_slice(x);
         }
         self.held = away;
         out.clear();
-        for (col, &div) in self.plan.columns.iter().zip(&self.plan.divide) {
-            let v = match col {
-                Column::Value(c) => x[*c],
-                Column::Change(c) => match &self.prev {
-                    None => first_change(x[*c]),
-                    Some(p) => x[*c] - p[*c],
-                },
-                Column::Held(g, factor) if self.held => {
-                    let d2: f64 = g
-                        .clone()
-                        .map(|c| (x[c] - self.onset[c]) * (x[c] - self.onset[c]))
-                        .sum();
-                    d2.sqrt() * factor
-                }
-                Column::Held(..) => 0.0,
-            };
-            out.push(if div == 1.0 { v } else { v / div });
-        }
+        out.resize(self.plan.columns.len(), 0.0);
+        let onset = self.held.then_some(&self.onset[..]);
+        self.plan.row(x, self.prev.as_deref(), onset, out);
         match &mut self.prev {
             Some(p) => p.copy_from_slice(x),
             None => self.prev = Some(x.to_vec()),

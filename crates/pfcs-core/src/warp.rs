@@ -33,7 +33,7 @@
 //! this is the common case of templates that match their sub-tasks, where the unconstrained
 //! chain already uses every class once). See `relax.rs` for why not a beam.
 
-use ndarray::{Array2, ArrayView2, Axis};
+use ndarray::{Array2, ArrayView2};
 
 use crate::cancel::Cancel;
 use crate::check::check_subtask_values;
@@ -144,18 +144,27 @@ pub fn block_mean(x: ArrayView2<f64>, s: usize) -> Array2<f64> {
 
 /// [`block_mean`] of `x` times a power of two (each value scaled before it is summed, so
 /// that nothing overflows; exact, so the means are the unscaled ones times it).
+///
+/// Over the row-major values as flat slices: this runs on the whole demonstration once per
+/// resolution of the vote, and per-row views cost more than the sums.
 pub(crate) fn block_mean_scaled(x: ArrayView2<f64>, s: usize, f: Scaler) -> Array2<f64> {
     let s = s.max(1);
-    let rows = x.nrows().div_ceil(s);
-    let mut out = Array2::zeros((rows, x.ncols()));
-    for (mut o, block) in out.outer_iter_mut().zip(x.axis_chunks_iter(Axis(0), s)) {
-        let n = block.nrows() as f64;
-        for r in block.outer_iter() {
+    let (t, d) = x.dim();
+    let rows = t.div_ceil(s);
+    if d == 0 {
+        return Array2::zeros((rows, 0));
+    }
+    let x = x.as_standard_layout();
+    let xs = x.as_slice().expect("standard layout");
+    let mut out = vec![0.0; rows * d];
+    for (o, block) in out.chunks_exact_mut(d).zip(xs.chunks(s.saturating_mul(d))) {
+        for r in block.chunks_exact(d) {
             o.iter_mut().zip(r).for_each(|(o, &v)| *o += f.apply(v));
         }
-        o /= n;
+        let n = (block.len() / d) as f64;
+        o.iter_mut().for_each(|o| *o /= n);
     }
-    out
+    Array2::from_shape_vec((rows, d), out).expect("rows x d means")
 }
 
 impl Warper {
@@ -502,7 +511,7 @@ pub(crate) fn check(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ndarray::array;
+    use ndarray::{array, Axis};
 
     fn ramp(from: f64, to: f64, n: usize) -> Array2<f64> {
         Array2::from_shape_fn((n, 1), |(i, _)| {
