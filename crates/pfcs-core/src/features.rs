@@ -104,14 +104,24 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// The [`Kind`] of the channel in columns `cols`, from the templates alone.
 pub fn kind(templates: &[ArrayView2<f64>], cols: Range<usize>) -> Kind {
-    let ts: Vec<_> = templates.iter().filter(|y| y.nrows() > 0).collect();
+    let ranges: Vec<Vec<f64>> = templates.iter().map(ranges).collect();
+    kind_of(templates, &ranges, cols)
+}
+
+/// [`kind`] with each template's column [`ranges`] already known.
+fn kind_of(templates: &[ArrayView2<f64>], ranges: &[Vec<f64>], cols: Range<usize>) -> Kind {
+    let ts: Vec<_> = templates
+        .iter()
+        .zip(ranges)
+        .filter(|(y, _)| y.nrows() > 0)
+        .collect();
     if ts.len() < 2 {
         return Kind::Change;
     }
     let row = |y: &ArrayView2<f64>, r: usize| y.slice(s![r, cols.clone()]).to_vec();
-    let starts: Vec<Vec<f64>> = ts.iter().map(|y| row(y, 0)).collect();
-    let ends: Vec<Vec<f64>> = ts.iter().map(|y| row(y, y.nrows() - 1)).collect();
-    let extents = ts.iter().map(|y| extent(y, &cols)).collect();
+    let starts: Vec<Vec<f64>> = ts.iter().map(|(y, _)| row(y, 0)).collect();
+    let ends: Vec<Vec<f64>> = ts.iter().map(|(y, _)| row(y, y.nrows() - 1)).collect();
+    let extents = ts.iter().map(|(_, r)| extent(r, &cols)).collect();
     let returns = starts
         .iter()
         .zip(&ends)
@@ -164,31 +174,53 @@ fn first_change(v: f64) -> f64 {
     }
 }
 
-/// Root mean square distance of the pooled rows of `columns` (of the transformed templates,
-/// column `c` times `factor[c]`) to their mean; 1 where that is 0 or not finite (the data gives no unit to measure it in;
-/// the inputs are then at the scale of `invariant_scaled`, so that 1 is a fixed power of two
-/// times the largest input value, whatever the input's units).
-fn spread(templates: &[Array2<f64>], columns: Range<usize>, factor: &[f64]) -> f64 {
+/// Per column of the pooled rows of `templates` (row-major, `width` columns) the sum of
+/// squared distances to the column's mean, and the number of rows: what [`spread`] needs,
+/// from two passes over the rows (per column in row order, then template by template).
+fn sums_of_squares(templates: &[Array2<f64>], width: usize) -> (Vec<f64>, usize) {
     let n: usize = templates.iter().map(|y| y.nrows()).sum();
-    if n == 0 {
+    fn per_template(
+        templates: &[Array2<f64>],
+        width: usize,
+        f: impl Fn(usize, f64) -> f64,
+    ) -> Vec<Vec<f64>> {
+        templates
+            .iter()
+            .map(|y| {
+                let mut acc = vec![0.0; width];
+                let ys = y.as_slice().expect("standard layout");
+                for r in ys.chunks_exact(width.max(1)) {
+                    acc.iter_mut()
+                        .zip(r)
+                        .enumerate()
+                        .for_each(|(c, (a, &v))| *a += f(c, v));
+                }
+                acc
+            })
+            .collect()
+    }
+    let across = |acc: &[Vec<f64>], c: usize| acc.iter().map(|a| a[c]).sum::<f64>();
+    let sums = per_template(templates, width, |_, v| v);
+    let mean: Vec<f64> = (0..width).map(|c| across(&sums, c) / n as f64).collect();
+    let squares = per_template(templates, width, |c, v| (v - mean[c]) * (v - mean[c]));
+    ((0..width).map(|c| across(&squares, c)).collect(), n)
+}
+
+/// Root mean square distance of the pooled template rows of `columns` (column `c` times
+/// `factor[c]`) to their mean, from [`sums_of_squares`]; 1 where that is 0 or not finite
+/// (the data gives no unit to measure it in; the inputs are then at the scale of
+/// `invariant_scaled`, so that 1 is a fixed power of two times the largest input value,
+/// whatever the input's units).
+fn spread((squares, n): &(Vec<f64>, usize), columns: Range<usize>, factor: &[f64]) -> f64 {
+    if *n == 0 {
         return 1.0;
     }
     let mut total = 0.0;
     for c in columns {
         let f = factor[c];
-        let mean = templates.iter().map(|y| y.column(c).sum()).sum::<f64>() / n as f64;
-        total += templates
-            .iter()
-            .map(|y| {
-                y.column(c)
-                    .iter()
-                    .map(|v| (v - mean) * (v - mean))
-                    .sum::<f64>()
-            })
-            .sum::<f64>()
-            * (f * f);
+        total += squares[c] * (f * f);
     }
-    let s = (total / n as f64).sqrt();
+    let s = (total / *n as f64).sqrt();
     if s > 0.0 && s.is_finite() {
         s
     } else {
@@ -208,7 +240,7 @@ struct Rest {
 }
 
 impl Rest {
-    fn of(templates: &[ArrayView2<f64>], cols: Range<usize>) -> Self {
+    fn of(templates: &[ArrayView2<f64>], ranges: &[Vec<f64>], cols: Range<usize>) -> Self {
         let ends: Vec<Vec<f64>> = templates
             .iter()
             .filter(|y| y.nrows() > 0)
@@ -219,7 +251,7 @@ impl Rest {
             .map(|c| ends.iter().map(|r| r[c]).sum::<f64>() / n)
             .collect();
         Rest {
-            tolerance: SAME_STATE * median(templates.iter().map(|y| extent(y, &cols)).collect()),
+            tolerance: SAME_STATE * median(ranges.iter().map(|r| extent(r, &cols)).collect()),
             cols,
             at,
         }
@@ -237,19 +269,25 @@ impl Rest {
     }
 }
 
-/// The norm of a channel's per-column range within one template.
-fn extent(y: &ArrayView2<f64>, cols: &Range<usize>) -> f64 {
-    y.slice(s![.., cols.clone()])
-        .columns()
-        .into_iter()
-        .map(|c| {
-            let (lo, hi) = c
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                    (lo.min(v), hi.max(v))
-                });
-            (hi - lo) * (hi - lo)
-        })
+/// Each column's range (largest minus smallest value) within one template, from one pass
+/// over its rows.
+fn ranges(y: &ArrayView2<f64>) -> Vec<f64> {
+    let d = y.ncols();
+    let (mut lo, mut hi) = (vec![f64::INFINITY; d], vec![f64::NEG_INFINITY; d]);
+    for r in y.rows() {
+        for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(r) {
+            *l = l.min(v);
+            *h = h.max(v);
+        }
+    }
+    hi.iter().zip(&lo).map(|(h, l)| h - l).collect()
+}
+
+/// The norm of a channel's per-column range within one template (its [`ranges`]).
+fn extent(ranges: &[f64], cols: &Range<usize>) -> f64 {
+    ranges[cols.clone()]
+        .iter()
+        .map(|r| r * r)
         .sum::<f64>()
         .sqrt()
 }
@@ -282,56 +320,131 @@ impl Plan {
 
     /// The features of one sample `x` (its values scaled) into `out`: `prev` is the sample
     /// before it (none at the first), `onset` the sample where the current hold began (none
-    /// at rest). The one definition of the columns, offline ([`Plan::apply`]) and online
-    /// ([`Online::push`]): the same operations in the same order, so the same bits.
+    /// at rest), for [`Online::push`]. [`Plan::apply`] forms each value with the same
+    /// element functions ([`change`], [`carried`], [`divided`]), so the same bits.
     #[inline(always)]
     fn row(&self, x: &[f64], prev: Option<&[f64]>, onset: Option<&[f64]>, out: &mut [f64]) {
         for ((o, col), &div) in out.iter_mut().zip(&self.columns).zip(&self.divide) {
             let v = match col {
                 Column::Value(c) => x[*c],
-                Column::Change(c) => match prev {
-                    None => first_change(x[*c]),
-                    Some(p) => x[*c] - p[*c],
-                },
+                Column::Change(c) => change(x[*c], prev.map(|p| p[*c])),
                 Column::Held(g, factor) => match onset {
                     None => 0.0,
-                    Some(b) => {
-                        let d2: f64 = g.clone().map(|c| (x[c] - b[c]) * (x[c] - b[c])).sum();
-                        d2.sqrt() * factor
-                    }
+                    Some(b) => carried(g.clone().map(|c| (x[c], b[c])), *factor),
                 },
             };
-            *o = if div == 1.0 { v } else { v / div };
+            *o = divided(v, div);
         }
     }
 
-    /// Input `x` (times `f`) as the plan's columns: [`Plan::row`] sample by sample over the
-    /// flat row-major values.
+    /// Input `x` (times `f`) as the plan's columns.
     fn apply(&self, x: &ArrayView2<f64>, f: Scaler) -> Array2<f64> {
         let (t, d) = x.dim();
         let width = self.columns.len();
         let mut out = vec![0.0; t * width];
-        if d > 0 && width > 0 {
+        if t > 0 && d > 0 && width > 0 {
             let x = x.as_standard_layout();
             let xs = x.as_slice().expect("standard layout");
-            let (mut cur, mut prev, mut onset) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
-            let mut held = false;
-            for (k, (r, o)) in xs
-                .chunks_exact(d)
-                .zip(out.chunks_exact_mut(width))
-                .enumerate()
-            {
-                cur.iter_mut().zip(r).for_each(|(c, &v)| *c = f.apply(v));
-                let away = self.away(&cur);
-                if away && !held {
-                    onset.copy_from_slice(&cur);
-                }
-                held = away;
-                self.row(&cur, (k > 0).then_some(&prev), held.then_some(&onset), o);
-                std::mem::swap(&mut cur, &mut prev);
+            // the scaling as a plain product where it is one (a loop the compiler can see)
+            match f.factor() {
+                Some(m) => self.columns_into(xs, d, move |v| v * m, &mut out),
+                None => self.columns_into(xs, d, move |v| f.apply(v), &mut out),
             }
         }
         Array2::from_shape_vec((t, width), out).expect("rows x columns")
+    }
+
+    /// [`Plan::apply`] over the flat row-major `xs` (`d` columns, each value as `sc` scales
+    /// it) into `out`, one output column at a time (a tight loop over the samples each;
+    /// every value as [`Plan::row`] forms it).
+    #[inline(always)]
+    fn columns_into(&self, xs: &[f64], d: usize, sc: impl Fn(f64) -> f64 + Copy, out: &mut [f64]) {
+        let width = self.columns.len();
+        let any_held = self.columns.iter().any(|c| matches!(c, Column::Held(..)));
+        let onsets = if any_held {
+            self.onsets(xs, d, sc)
+        } else {
+            Vec::new()
+        };
+        for (j, (col, &div)) in self.columns.iter().zip(&self.divide).enumerate() {
+            match col {
+                Column::Value(c) => {
+                    for (o, r) in out.chunks_exact_mut(width).zip(xs.chunks_exact(d)) {
+                        o[j] = divided(sc(r[*c]), div);
+                    }
+                }
+                Column::Change(c) => {
+                    let mut before = None;
+                    for (o, r) in out.chunks_exact_mut(width).zip(xs.chunks_exact(d)) {
+                        let v = sc(r[*c]);
+                        o[j] = divided(change(v, before), div);
+                        before = Some(v);
+                    }
+                }
+                Column::Held(g, factor) => {
+                    let samples = out.chunks_exact_mut(width).zip(xs.chunks_exact(d));
+                    for ((o, r), &b) in samples.zip(&onsets) {
+                        let v = match b {
+                            AT_REST => 0.0,
+                            b => {
+                                let at = &xs[b * d..(b + 1) * d];
+                                carried(g.clone().map(|c| (sc(r[c]), sc(at[c]))), *factor)
+                            }
+                        };
+                        o[j] = divided(v, div);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Per sample of the flat row-major `xs` (`d` columns, scaled by `sc`) the sample where
+    /// the hold it is in began ([`AT_REST`] where no level channel is away from rest).
+    fn onsets(&self, xs: &[f64], d: usize, sc: impl Fn(f64) -> f64) -> Vec<usize> {
+        let mut cur = vec![0.0; d];
+        let mut start = AT_REST;
+        xs.chunks_exact(d)
+            .enumerate()
+            .map(|(k, r)| {
+                cur.iter_mut().zip(r).for_each(|(c, &v)| *c = sc(v));
+                start = match (self.away(&cur), start) {
+                    (false, _) => AT_REST,
+                    (true, AT_REST) => k,
+                    (true, b) => b,
+                };
+                start
+            })
+            .collect()
+    }
+}
+
+/// The onset of a sample at rest (no hold).
+const AT_REST: usize = usize::MAX;
+
+/// A change: from the sample before, or at the first sample [`first_change`].
+#[inline(always)]
+fn change(x: f64, before: Option<f64>) -> f64 {
+    match before {
+        None => first_change(x),
+        Some(p) => x - p,
+    }
+}
+
+/// The distance held: the norm of a channel's `(value, value at the hold's onset)` pairs'
+/// differences, times `factor`.
+#[inline(always)]
+fn carried(pairs: impl Iterator<Item = (f64, f64)>, factor: f64) -> f64 {
+    let d2: f64 = pairs.map(|(v, b)| (v - b) * (v - b)).sum();
+    d2.sqrt() * factor
+}
+
+/// `v` divided by a column's scale (untouched where that is 1).
+#[inline(always)]
+fn divided(v: f64, div: f64) -> f64 {
+    if div == 1.0 {
+        v
+    } else {
+        v / div
     }
 }
 
@@ -407,23 +520,25 @@ fn plan_scaled(
     // The templates are small: scaled copies. The demonstration is scaled value by value.
     let owned: Vec<Array2<f64>> = templates.iter().map(|y| scaled(*y, unit.k())).collect();
     let templates: Vec<ArrayView2<f64>> = owned.iter().map(|y| y.view()).collect();
-    let kinds: Vec<Kind> = groups.iter().map(|g| kind(&templates, g.clone())).collect();
+    let ranges: Vec<Vec<f64>> = templates.iter().map(ranges).collect();
+    let kinds: Vec<Kind> = groups
+        .iter()
+        .map(|g| kind_of(&templates, &ranges, g.clone()))
+        .collect();
     let several = groups.len() > 1;
     let one = Scaler::new(0);
     let rests: Vec<Rest> = groups
         .iter()
         .zip(&kinds)
         .filter(|(_, &k)| k == Kind::Level)
-        .map(|(g, _)| Rest::of(&templates, g.clone()))
+        .map(|(g, _)| Rest::of(&templates, &ranges, g.clone()))
         .filter(|r| r.tolerance > 0.0 && r.tolerance.is_finite())
         .collect();
     let held_in_templates = !rests.is_empty()
-        && templates.iter().any(|y| {
-            let mut row = vec![0.0; y.ncols()];
-            y.rows().into_iter().any(|r| {
-                row.iter_mut().zip(r).for_each(|(a, &b)| *a = b);
-                rests.iter().any(|rest| rest.away(&row))
-            })
+        && owned.iter().any(|y| {
+            let ys = y.as_slice().expect("standard layout");
+            ys.chunks_exact(y.ncols().max(1))
+                .any(|r| rests.iter().any(|rest| rest.away(r)))
         });
     // the columns of each channel, unscaled
     let mut columns = Vec::new();
@@ -449,16 +564,18 @@ fn plan_scaled(
     };
     // the templates once as the plan's columns, unscaled; the scales from them
     let mut ys: Vec<Array2<f64>> = templates.iter().map(|y| plan.apply(y, one)).collect();
-    let mut factor = vec![1.0; plan.columns.len()];
+    let width = plan.columns.len();
+    let squares = sums_of_squares(&ys, width);
+    let mut factor = vec![1.0; width];
     // the distance held weighs as one more column of its channel: its spread in the
     // templates is made the mean spread of the channel's changes
     for j in 0..plan.columns.len() {
         if let Column::Held(g, _) = &plan.columns[j] {
             let changes = (j - g.len()..j)
-                .map(|c| spread(&ys, c..c + 1, &factor))
+                .map(|c| spread(&squares, c..c + 1, &factor))
                 .sum::<f64>()
                 / g.len() as f64;
-            factor[j] = changes / spread(&ys, j..j + 1, &factor);
+            factor[j] = changes / spread(&squares, j..j + 1, &factor);
             plan.columns[j] = Column::Held(g.clone(), factor[j]);
         }
     }
@@ -467,16 +584,21 @@ fn plan_scaled(
             let cols: Vec<usize> = (0..channel_of.len())
                 .filter(|&j| channel_of[j] == i)
                 .collect();
-            let scale = spread(&ys, cols[0]..cols[cols.len() - 1] + 1, &factor);
+            let scale = spread(&squares, cols[0]..cols[cols.len() - 1] + 1, &factor);
             cols.iter().for_each(|&j| plan.divide[j] = scale);
         }
     }
     // in place, the operations `Plan::apply` does on the demonstration: times the factor,
     // then divided by the scale (the same bits for the same values)
-    for y in ys.iter_mut() {
-        for ((mut col, &f), &d) in y.columns_mut().into_iter().zip(&factor).zip(&plan.divide) {
-            if f != 1.0 || d != 1.0 {
-                col.mapv_inplace(|v| v * f / d);
+    if factor.iter().chain(&plan.divide).any(|&v| v != 1.0) {
+        for y in ys.iter_mut() {
+            let flat = y.as_slice_mut().expect("standard layout");
+            for r in flat.chunks_exact_mut(width.max(1)) {
+                for ((v, &f), &d) in r.iter_mut().zip(&factor).zip(&plan.divide) {
+                    if f != 1.0 || d != 1.0 {
+                        *v = *v * f / d;
+                    }
+                }
             }
         }
     }

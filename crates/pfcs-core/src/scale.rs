@@ -110,6 +110,11 @@ impl Scaler {
         Scaler::new(-exponent(largest))
     }
 
+    /// The factor `2^k` where it is a normal number (else the scaling is an `ldexp`).
+    pub(crate) fn factor(self) -> Option<f64> {
+        self.f
+    }
+
     /// The exponent `k`.
     pub(crate) fn k(self) -> i32 {
         self.k
@@ -126,15 +131,15 @@ impl Scaler {
 
 /// The largest `|value|` of the arrays' finite values (0 if none).
 pub(crate) fn largest_abs<'a>(arrays: impl IntoIterator<Item = ArrayView2<'a, f64>>) -> f64 {
-    arrays.into_iter().fold(0.0f64, |m, a| {
-        a.iter().fold(m, |m, &v| {
-            if v.abs() > m && v.is_finite() {
-                v.abs()
-            } else {
-                m
-            }
+    // branch-free, so that it vectorises over contiguous memory (the maximum is exact in
+    // any order)
+    let finite_abs = |v: f64| if v.is_finite() { v.abs() } else { 0.0 };
+    arrays
+        .into_iter()
+        .fold(0.0f64, |m, a| match a.as_slice_memory_order() {
+            Some(xs) => xs.iter().fold(m, |m, &v| m.max(finite_abs(v))),
+            None => a.iter().fold(m, |m, &v| m.max(finite_abs(v))),
         })
-    })
 }
 
 /// A row-major copy of `a` times `2^k` (exact for the finite values this is used on:

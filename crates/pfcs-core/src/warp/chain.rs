@@ -103,8 +103,46 @@ impl Frames {
     }
 
     /// Squared distances of sample `xk` to the frames `frames` (concatenated numbering).
+    ///
+    /// With the width a constant (the usual few channels) each frame's sum is formed in
+    /// registers, column by column in order (the same operations as the loop over columns
+    /// that the other widths take).
     #[inline(always)]
     fn distances_in(&self, frames: std::ops::Range<usize>, xk: &[f64], out: &mut [f64]) {
+        match xk.len() {
+            1 => self.distances_of_width::<1>(frames, xk, out),
+            2 => self.distances_of_width::<2>(frames, xk, out),
+            3 => self.distances_of_width::<3>(frames, xk, out),
+            4 => self.distances_of_width::<4>(frames, xk, out),
+            5 => self.distances_of_width::<5>(frames, xk, out),
+            6 => self.distances_of_width::<6>(frames, xk, out),
+            7 => self.distances_of_width::<7>(frames, xk, out),
+            8 => self.distances_of_width::<8>(frames, xk, out),
+            _ => self.distances_by_column(frames, xk, out),
+        }
+    }
+
+    #[inline(always)]
+    fn distances_of_width<const D: usize>(
+        &self,
+        frames: std::ops::Range<usize>,
+        xk: &[f64],
+        out: &mut [f64],
+    ) {
+        let n = out.len().min(frames.len());
+        let cols: [&[f64]; D] = std::array::from_fn(|c| &self.columns[c][frames.clone()][..n]);
+        let x: [f64; D] = std::array::from_fn(|c| xk[c]);
+        for (m, v) in out[..n].iter_mut().enumerate() {
+            let mut sum = (x[0] - cols[0][m]) * (x[0] - cols[0][m]);
+            for c in 1..D {
+                sum += (x[c] - cols[c][m]) * (x[c] - cols[c][m]);
+            }
+            *v = sum;
+        }
+    }
+
+    #[inline(always)]
+    fn distances_by_column(&self, frames: std::ops::Range<usize>, xk: &[f64], out: &mut [f64]) {
         for (c, (&xc, col)) in xk.iter().zip(&self.columns).enumerate() {
             let col = &col[frames.clone()];
             if c == 0 {
