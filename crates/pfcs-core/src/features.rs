@@ -274,7 +274,9 @@ impl Rest {
 fn ranges(y: &ArrayView2<f64>) -> Vec<f64> {
     let d = y.ncols();
     let (mut lo, mut hi) = (vec![f64::INFINITY; d], vec![f64::NEG_INFINITY; d]);
-    for r in y.rows() {
+    let y = y.as_standard_layout();
+    let ys = y.as_slice().expect("standard layout");
+    for r in ys.chunks_exact(d.max(1)) {
         for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(r) {
             *l = l.min(v);
             *h = h.max(v);
