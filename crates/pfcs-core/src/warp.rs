@@ -338,7 +338,21 @@ impl Warper {
         classes: &[usize],
     ) -> Result<(Vec<WarpSegment>, i32)> {
         self.check_memory(demo.dim(), templates, classes, 0)?;
-        let (n_classes, largest) = check(demo, templates, classes)?;
+        let checked = check(demo, templates, classes)?;
+        self.chain_checked(demo, templates, classes, checked)
+    }
+
+    /// [`Warper::chain`] of inputs that [`check`] has passed (`checked`, what it returned:
+    /// the number of classes and the largest `|value|`), for a caller that runs several
+    /// passes over the same inputs and reads them once.
+    pub(crate) fn chain_checked(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+        (n_classes, largest): (usize, f64),
+    ) -> Result<(Vec<WarpSegment>, i32)> {
+        self.check_memory(demo.dim(), templates, classes, 0)?;
         check_order(self.occurrence, self.order.as_deref(), n_classes)?;
         let s = if self.stride == 0 {
             auto_stride(templates)

@@ -26,7 +26,7 @@ use crate::error::{Error, Result};
 use crate::features::{invariant_scaled, max_columns, Features};
 use crate::scale::{largest_abs, Scaler};
 use crate::warp::{
-    auto_stride, best_single, block_mean_scaled, prefix_costs, scale_costs, Occurrence,
+    auto_stride, best_single, block_mean_scaled, check, prefix_costs, scale_costs, Occurrence,
     WarpSegment, Warper, MAX_ONCE_CLASSES,
 };
 
@@ -241,7 +241,9 @@ impl WarpSegmenter {
             let (segs, k_chain) = warper.chain(x, &ys, classes)?;
             return Ok((segs, k + k_chain));
         }
-        warper.order = self.voted_order(x, &ys, classes)?;
+        // the passes read the same inputs: checked once
+        let checked = check(x, &ys, classes)?;
+        warper.order = self.voted_order(x, &ys, classes, checked)?;
         let s0 = auto_stride(&ys);
         let asked = if warper.stride == 0 {
             s0
@@ -249,7 +251,7 @@ impl WarpSegmenter {
             warper.stride
         };
         warper.stride = s0;
-        let (mut segs, k_chain) = warper.chain(x, &ys, classes)?;
+        let (mut segs, k_chain) = warper.chain_checked(x, &ys, classes, checked)?;
         if asked < s0 {
             let fine = Fine {
                 x,
@@ -336,6 +338,7 @@ impl WarpSegmenter {
         x: ArrayView2<f64>,
         ys: &[ArrayView2<f64>],
         classes: &[usize],
+        checked: (usize, f64),
     ) -> Result<Option<Vec<usize>>> {
         let s0 = auto_stride(ys);
         let mut votes: Vec<(Vec<usize>, usize)> = Vec::new();
@@ -347,8 +350,8 @@ impl WarpSegmenter {
                 runner_up: false,
                 ..self.warper.clone()
             };
-            let segs = match w.segment_unscaled(x, ys, classes) {
-                Ok(segs) => segs,
+            let segs = match w.chain_checked(x, ys, classes, checked) {
+                Ok((segs, _)) => segs,
                 Err(Error::Interrupted) => return Err(Error::Interrupted),
                 Err(_) => continue, // too coarse for this demonstration: no vote
             };

@@ -62,8 +62,13 @@ impl Frames {
         let mut columns = vec![Vec::with_capacity(lens.iter().sum()); ys[0].ncols()];
         for y in ys {
             offset.push(columns[0].len());
-            for (col, yc) in columns.iter_mut().zip(y.columns()) {
-                col.extend(yc.iter().copied());
+            // over the flat rows (column views of a row-major array are strided)
+            let y = y.as_standard_layout();
+            let flat = y.as_slice().expect("standard layout");
+            for row in flat.chunks_exact(y.ncols().max(1)) {
+                for (col, &v) in columns.iter_mut().zip(row) {
+                    col.push(v);
+                }
             }
         }
         Frames {
