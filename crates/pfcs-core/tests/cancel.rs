@@ -8,19 +8,8 @@ use pfcs_core::{
     Cancel, Error, Method, Metric, Mode, Occurrence, Segmenter, WarpSegmenter, Warper,
 };
 
-fn walk(seed: u64, n: usize, d: usize) -> Array2<f64> {
-    let mut state = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
-    let mut out = Array2::zeros((n, d));
-    for k in 1..n {
-        for c in 0..d {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            out[[k, c]] = out[[k - 1, c]] + ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
-        }
-    }
-    out
-}
+mod common;
+use common::walk;
 
 /// The warp's configurations: every occurrence, a known order, the relaxation, the vote.
 fn warpers(cancel: &Cancel) -> Vec<(&'static str, WarpSegmenter)> {
