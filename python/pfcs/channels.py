@@ -423,6 +423,7 @@ def combine(demo: Any, subtasks: Any, *, scaled: bool = True) -> Tuple[Any, Any,
         raise ValueError("no sub-tasks: combine needs at least one sub-task to take the channel scales from")
     D = _as_demonstration(demo, "the demonstration")
     want = set(D.names)
+    ddims = D.dims
     templates: List[Demonstration] = []
     for name, k, listed, s in flat:
         where = _label(name, k, listed)
@@ -438,10 +439,11 @@ def combine(demo: Any, subtasks: Any, *, scaled: bool = True) -> Tuple[Any, Any,
                 f"{where} {' and '.join(parts)}; the demonstration has {', '.join(map(repr, sorted(want)))}. "
                 "Every sub-task needs exactly the demonstration's channels (load them with the same channel list)"
             )
+        ydims = Y.dims
         for c in D.names:
-            if Y.dims[c] != D.dims[c]:
+            if ydims[c] != ddims[c]:
                 raise ValueError(
-                    f"channel {c!r} has {D.dims[c]} column(s) in the demonstration but {Y.dims[c]} in {where}; "
+                    f"channel {c!r} has {ddims[c]} column(s) in the demonstration but {ydims[c]} in {where}; "
                     "a channel must have the same columns everywhere"
                 )
         templates.append(Y)
