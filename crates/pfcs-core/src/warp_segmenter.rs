@@ -258,7 +258,7 @@ impl WarpSegmenter {
                 ys: &ys,
                 classes,
                 s: asked,
-                unit: Scaler::to_unit(largest_abs(std::iter::once(x).chain(ys.iter().copied()))),
+                unit: Scaler::to_unit(checked.1), // the chain's scale, from the one check
                 cancel: &warper.cancel,
             };
             fine.refine(&mut segs, s0, warper.runner_up);
