@@ -716,6 +716,34 @@ mod tests {
     }
 
     #[test]
+    fn block_means_of_every_width_are_the_row_order_sums() {
+        // the fixed-width kernels (1..=8) and the loop the wider inputs take give the bits
+        // of the definition: per column the block's values summed in row order, then / rows
+        for d in 1..=11 {
+            let x = Array2::from_shape_fn((37, d), |(k, c)| {
+                ((k * 7 + c * 13) % 17) as f64 * 0.37 - 1e3 + (k as f64).sqrt()
+            });
+            for s in [1, 4, 7, 40] {
+                let got = block_mean_scaled(x.view(), s, Scaler::new(-3));
+                let rows = 37usize.div_ceil(s);
+                assert_eq!(got.dim(), (rows, d));
+                for b in 0..rows {
+                    let block = x.slice(ndarray::s![b * s..(37).min((b + 1) * s), ..]);
+                    for c in 0..d {
+                        let sum = block.column(c).iter().fold(0.0, |a, &v| a + v / 8.0);
+                        let want = sum / block.nrows() as f64;
+                        assert_eq!(
+                            got[[b, c]].to_bits(),
+                            want.to_bits(),
+                            "d={d} s={s} b={b} c={c}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn bad_input_is_an_error() {
         let a = ramp(0.0, 1.0, 10);
         let w = Warper {

@@ -656,3 +656,46 @@ pub(crate) fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>], cancel: &C
     }
     Chain::single(ys).polling(cancel).cost(x)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array2;
+
+    #[test]
+    fn distances_of_every_width_are_the_column_order_sums() {
+        // the fixed-width kernels (1..=8) and the column loop of wider inputs give the bits
+        // of the definition: (x_0 - y_0)^2, then + (x_c - y_c)^2 for c = 1.. in order
+        for d in 1..=11 {
+            let y = |n: usize, seed: usize| {
+                Array2::from_shape_fn((n, d), |(m, c)| {
+                    ((m * 31 + c * 7 + seed) % 23) as f64 * 0.1 + 1e3
+                })
+            };
+            let ys = [y(9, 1), y(5, 2)];
+            let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
+            let frames = Frames::new(&views);
+            let xk: Vec<f64> = (0..d).map(|c| 1e3 + 0.3 * c as f64).collect();
+            let want = |y: &Array2<f64>| -> Vec<u64> {
+                y.rows()
+                    .into_iter()
+                    .map(|r| {
+                        let mut sum = (xk[0] - r[0]) * (xk[0] - r[0]);
+                        for c in 1..d {
+                            sum += (xk[c] - r[c]) * (xk[c] - r[c]);
+                        }
+                        sum.to_bits()
+                    })
+                    .collect()
+            };
+            let mut all = vec![0.0; 14];
+            frames.distances(&xk, &mut all);
+            let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&all[..9]), want(&ys[0]), "d={d}");
+            assert_eq!(bits(&all[9..]), want(&ys[1]), "d={d}");
+            let mut second = vec![0.0; 5];
+            frames.distances_of(1, &xk, &mut second);
+            assert_eq!(bits(&second), want(&ys[1]), "d={d}");
+        }
+    }
+}
