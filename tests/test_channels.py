@@ -153,6 +153,42 @@ def test_combine_accepts_demonstrations_and_sequences():
         np.testing.assert_array_equal(s1[n], s3[i])
 
 
+@settings(max_examples=60, deadline=None)
+@given(
+    T=st.integers(0, 40),
+    widths=st.lists(st.integers(0, 7), min_size=1, max_size=5),
+    seed=st.integers(0, 2**32 - 1),
+    layout=st.sampled_from(["c", "fortran", "strided"]),
+)
+def test_side_by_side_is_numpys_concatenation(T, widths, seed, layout):
+    """The core's copy that combine() lays channels side by side with gives NumPy's
+    concatenation bit for bit, for any widths (the fixed-width kernels 1..4 and the others)
+    and any memory layout, as a fresh C-contiguous float64 array."""
+    from pfcs import _pfcs
+
+    rng = np.random.default_rng(seed)
+    parts = []
+    for w in widths:
+        a = rng.normal(size=(T, 2 * w)) * 10.0 ** rng.integers(-300, 300)
+        a = {"c": np.ascontiguousarray(a[:, :w]), "fortran": np.asfortranarray(a[:, :w]), "strided": a[:, ::2]}[layout]
+        parts.append(a)
+    got = _pfcs.side_by_side(parts)
+    want = np.concatenate(parts, axis=1)
+    assert got.flags["C_CONTIGUOUS"] and got.flags["WRITEABLE"] and got.dtype == np.float64
+    assert got.shape == want.shape
+    assert got.tobytes() == want.tobytes()
+    assert not any(np.shares_memory(got, p) for p in parts)
+
+
+def test_side_by_side_refuses_other_lengths_and_nothing():
+    from pfcs import _pfcs
+
+    with pytest.raises(ValueError, match="channel 1 has 3 samples but channel 0 has 4"):
+        _pfcs.side_by_side([np.zeros((4, 2)), np.zeros((3, 1))])
+    with pytest.raises(ValueError, match="no channels to lay side by side"):
+        _pfcs.side_by_side([])
+
+
 def test_combine_errors():
     demo = {"position": np.zeros((20, 3)), "gripper": np.zeros((20, 1))}
     ok = {"position": np.ones((5, 3)), "gripper": np.ones((5, 1))}

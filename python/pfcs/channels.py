@@ -29,6 +29,8 @@ from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
+from . import _pfcs
+
 __all__ = [
     "Demonstration",
     "combine",
@@ -452,7 +454,8 @@ def combine(demo: Any, subtasks: Any, *, scaled: bool = True) -> Tuple[Any, Any,
     order = list(scales)
 
     def matrix(d: Demonstration) -> np.ndarray:
-        return np.ascontiguousarray(np.concatenate([d[c] / scales[c] if scaled else d[c] for c in order], axis=1))
+        # the core's copy: np.concatenate copies each row of each channel as its own block
+        return _pfcs.side_by_side([d[c] / scales[c] if scaled else d[c] for c in order])
 
     X = matrix(D)
     it = iter(templates)

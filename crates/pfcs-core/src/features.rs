@@ -24,6 +24,7 @@ use std::ops::Range;
 
 use ndarray::{s, Array2, ArrayView2};
 
+use crate::buffer::unwritten;
 use crate::error::{Error, Result};
 use crate::scale::{largest_abs, scaled, Scaler};
 
@@ -147,7 +148,7 @@ pub fn changes(x: ArrayView2<f64>) -> Array2<f64> {
     let x = x.as_standard_layout();
     let (t, d) = x.dim();
     let xs = x.as_slice().expect("standard layout");
-    let mut out = vec![0.0; t * d];
+    let mut out = unwritten(t * d);
     if t > 0 {
         for (o, &v) in out[..d].iter_mut().zip(xs) {
             *o = first_change(v);
@@ -343,7 +344,7 @@ impl Plan {
     fn apply(&self, x: &ArrayView2<f64>, f: Scaler) -> Array2<f64> {
         let (t, d) = x.dim();
         let width = self.columns.len();
-        let mut out = vec![0.0; t * width];
+        let mut out = unwritten(t * width);
         if t > 0 && d > 0 && width > 0 {
             let x = x.as_standard_layout();
             let xs = x.as_slice().expect("standard layout");

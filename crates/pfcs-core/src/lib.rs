@@ -56,6 +56,7 @@
 #![warn(missing_docs)]
 
 mod assign;
+mod buffer;
 mod cancel;
 mod check;
 mod correlate;
@@ -67,6 +68,7 @@ mod rfft;
 mod scale;
 mod score;
 mod segment;
+mod side_by_side;
 mod stream;
 #[cfg(test)]
 mod test_data;
@@ -82,6 +84,7 @@ pub use features::{changes, invariant, kind, Features, Kind, SAME_STATE};
 pub use metric::Metric;
 pub use score::{score_matrix, score_rows};
 pub use segment::{result_bytes, segments, similarity, validate, Segment, Segmentation, Segmenter};
+pub use side_by_side::side_by_side;
 pub use stream::{Detection, StreamSegmenter};
 pub use warp::{
     auto_stride, block_mean, Occurrence, WarpSegment, Warper, FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES,

@@ -473,6 +473,22 @@ fn invariant<'py>(
     ))
 }
 
+/// side_by_side(parts) -> ndarray
+///
+/// The channels `parts` (each (T, d_i), one T) as one C-contiguous (T, sum d_i) float64
+/// matrix, part after part in every row (`pfcs_core::side_by_side`).
+#[pyfunction]
+fn side_by_side<'py>(
+    py: Python<'py>,
+    parts: Vec<PyReadonlyArray2<'py, f64>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let views: Vec<_> = parts.iter().map(|p| p.as_array()).collect();
+    let (m, _) = py
+        .detach(|| pfcs_core::side_by_side(&views))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(m.into_pyarray(py))
+}
+
 /// score_matrix(curves, demo_len) -> ndarray
 ///
 /// Q (T x M): per sample and sub-task the best similarity of a covering window.
@@ -531,6 +547,7 @@ fn _pfcs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(labels, m)?)?;
     m.add_function(wrap_pyfunction!(warp, m)?)?;
     m.add_function(wrap_pyfunction!(invariant, m)?)?;
+    m.add_function(wrap_pyfunction!(side_by_side, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add("OCCURRENCES", Occurrence::NAMES.to_vec())?;
     m.add("METRICS", Metric::NAMES.to_vec())?;
