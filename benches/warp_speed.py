@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import resource
 import statistics
 import sys
 import time
@@ -69,6 +70,22 @@ def table_setting(n_every=16):
     print(f"  (combining the channels, once per choice: {1e3 * med[3]:.2f} ms)")
     print(f"  default pfcs.segment(channels, sub-task channels), the whole call {1e3 * med[4]:7.2f}   "
           f"ratio to COS {np.median(a[:, 4] / a[:, 0]):.2f}")
+    # page faults are counted, not timed: a fresh page's fault and zeroing is time the
+    # process spends in the kernel (memory the allocator handed back, then touched again)
+    faults = (
+        ("paper COS gaps", lambda: pfcs.segment(X, pos, metric="cos", mode="gaps")),
+        ("default", lambda: pfcs.segment(demo_c, sub_c)),
+    )
+    print("  minor page faults per call (last choice, 50 calls): " + ", ".join(
+        f"{name} {minor_faults(f):.1f}" for name, f in faults))
+
+
+def minor_faults(f, calls=50):
+    f()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(calls):
+        f()
+    return (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / calls
 
 
 def scaling():

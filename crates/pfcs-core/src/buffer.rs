@@ -5,9 +5,9 @@
 ///
 /// Why not `vec![0.0; n]`: the Python extension's allocator (jemalloc) zeroes a large block
 /// it reuses by handing its pages back to the kernel (`MADV_DONTNEED`), so every call's
-/// first write to each page faulted: on the table-setting task six such calls and about 170
-/// page faults per default segmentation, about a tenth of its time on a virtual machine.
-/// A fill writes pages the process already has.
+/// first write to each page faulted: on the table-setting task about 170 page faults per
+/// default segmentation (the features) and 54 per COS one (the unit tangents), a tenth of
+/// the default's time on a virtual machine. A fill writes pages the process already has.
 pub(crate) fn unwritten(n: usize) -> Vec<f64> {
     vec![f64::NAN; n]
 }

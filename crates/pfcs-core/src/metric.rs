@@ -20,6 +20,7 @@ use std::str::FromStr;
 use ndarray::{Array2, ArrayView2, Axis};
 use rayon::prelude::*;
 
+use crate::buffer::unwritten;
 use crate::error::{Error, Result};
 
 /// A similarity metric `SIM(y_m, x_{m+n})`, summed over a window (SPEC.md).
@@ -160,7 +161,7 @@ pub(crate) fn unit_tangents(x: ArrayView2<f64>) -> Array2<f64> {
     if rows == 0 || d == 0 {
         return Array2::zeros((rows, d));
     }
-    let mut out = vec![0.0; rows * d];
+    let mut out = unwritten(rows * d);
     let mut a: Vec<f64> = x.row(0).to_vec();
     let mut b = vec![0.0; d];
     for (k, tangent) in out.chunks_exact_mut(d).enumerate() {
