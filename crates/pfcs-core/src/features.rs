@@ -188,15 +188,14 @@ fn sums_of_squares(templates: &[Array2<f64>], width: usize) -> (Vec<f64>, usize)
         templates
             .iter()
             .map(|y| {
-                let mut acc = vec![0.0; width];
                 let ys = y.as_slice().expect("standard layout");
-                for r in ys.chunks_exact(width.max(1)) {
-                    acc.iter_mut()
-                        .zip(r)
-                        .enumerate()
-                        .for_each(|(c, (a, &v))| *a += f(c, v));
-                }
-                acc
+                // column by column, each sum in row order
+                (0..width)
+                    .map(|c| {
+                        let column = ys.get(c..).unwrap_or_default().iter().step_by(width);
+                        column.fold(0.0, |a, &v| a + f(c, v))
+                    })
+                    .collect()
             })
             .collect()
     }
@@ -596,11 +595,10 @@ fn plan_scaled(
     if factor.iter().chain(&plan.divide).any(|&v| v != 1.0) {
         for y in ys.iter_mut() {
             let flat = y.as_slice_mut().expect("standard layout");
-            for r in flat.chunks_exact_mut(width.max(1)) {
-                for ((v, &f), &d) in r.iter_mut().zip(&factor).zip(&plan.divide) {
-                    if f != 1.0 || d != 1.0 {
-                        *v = *v * f / d;
-                    }
+            for (j, (&f, &d)) in factor.iter().zip(&plan.divide).enumerate() {
+                if f != 1.0 || d != 1.0 {
+                    let column = flat.get_mut(j..).unwrap_or_default().iter_mut();
+                    column.step_by(width).for_each(|v| *v = *v * f / d);
                 }
             }
         }
