@@ -385,9 +385,10 @@ def ref_runs(Z):
 # the two are independent formulations of the same optimum.
 
 
-def ref_align_cost(x: np.ndarray, y: np.ndarray) -> float:
+def ref_align_cost(x: np.ndarray, y: np.ndarray, max_advance: float = 2) -> float:
     """Least sum of squared distances of a warping path from (0, 0) to (len(x)-1, len(y)-1)
-    that per demonstration sample stays on a template frame, steps one, or skips one."""
+    that per demonstration sample stays on a template frame or advances by at most
+    ``max_advance`` frames (2: stays, steps one, or skips one)."""
     T, t = len(x), len(y)
     D = np.full((T, t), math.inf)
     for k in range(T):
@@ -396,12 +397,8 @@ def ref_align_cost(x: np.ndarray, y: np.ndarray) -> float:
             if k == 0:
                 D[k, m] = d if m == 0 else math.inf
                 continue
-            best = D[k - 1, m]
-            if m >= 1:
-                best = min(best, D[k - 1, m - 1])
-            if m >= 2:
-                best = min(best, D[k - 1, m - 2])
-            D[k, m] = best + d
+            lo = 0 if max_advance == math.inf else max(0, m - int(max_advance))
+            D[k, m] = min(D[k - 1, lo:m + 1]) + d
     return float(D[T - 1, t - 1])
 
 

@@ -283,3 +283,72 @@ def test_relaxation_meets_the_exact_programme_on_structured_chains():
             exact = sum(r[4] for r in _engine(X, ys, cls, occurrence, stride=1))
             approx = sum(r[4] for r in _engine(X, ys, cls, occurrence, stride=1, exact_classes=0))
             assert approx == pytest.approx(exact, rel=1e-9)
+
+
+# --- max_advance: how much faster than a template the demonstration may be ---------------
+
+
+@SETTINGS
+@given(st.integers(0, 2**31 - 1), st.sampled_from([1, 2, 3, 5, math.inf]))
+def test_max_advance_segment_costs_are_the_references_alignments(seed, advance):
+    """Each segment's cost is the reference DTW with that step pattern (tests/reference.py),
+    and the segments tile the demonstration; the chain at 2 is the default's."""
+    rng = np.random.default_rng(seed)
+    templates = [np.cumsum(rng.normal(size=(int(rng.integers(4, 12)), 2)), axis=0) for _ in range(3)]
+    # each template performed up to three times as fast (every 1st, 2nd or 3rd sample)
+    X = np.concatenate([y[:: int(rng.integers(1, 4))] for y in templates])
+    X = X + rng.normal(0, 0.05, X.shape)
+    core = None if advance == 2 else (2**63 - 1 if advance == math.inf else advance)
+    try:
+        rows = _pfcs.warp(X, templates, [0, 1, 2], None, "repeat", 1, None, None, max_advance=core)
+    except ValueError as e:
+        assert "too short" in str(e)
+        return
+    assert rows[0][2] == 0 and rows[-1][3] == len(X)
+    assert all(a[3] == b[2] for a, b in zip(rows, rows[1:]))
+    for cls, tpl, a, b, cost, _ in rows:
+        want = ref_align_cost(X[a:b], templates[tpl], advance)
+        assert abs(cost - want) <= 1e-9 * max(want, 1.0)
+        # no template warps onto the segment more cheaply (repeat: each its own class)
+        assert cost <= min(ref_align_cost(X[a:b], y, advance) for y in templates) * (1 + 1e-9) + 1e-12
+
+
+def test_max_advance_finds_sub_tasks_whose_templates_idle_longer():
+    """Templates that idle 60 samples before their 30-sample motion, performed with 10: each
+    occurrence is under half its template's length, which the classic step pattern (the
+    demonstration at most twice as fast) cannot shrink; max_advance=3 or more, and math.inf,
+    find every sub-task; None is 2."""
+    t = np.linspace(0, 1, 30)[:, None]
+    moves = {"right": np.c_[t, 0 * t], "up": np.c_[0 * t, t], "back": np.c_[-t, -t]}
+    subs = {n: np.r_[np.zeros((60, 2)), m] for n, m in moves.items()}
+    parts, at = [], np.zeros(2)
+    for m in moves.values():
+        parts += [np.tile(at, (10, 1)), m + at]
+        at = at + m[-1]
+    demo = np.concatenate(parts)
+    truth = np.repeat([0, 1, 2], 40)
+    assert [s.name for s in pfcs.segment(demo, subs).segments] == ["up", "back"]  # "right" left out
+    for advance in (4, 7, math.inf):
+        seg = pfcs.segment(demo, subs, max_advance=advance)
+        assert [s.name for s in seg.segments] == ["right", "up", "back"], advance
+        assert np.mean(seg.labels == truth) >= 0.95, advance
+        np.testing.assert_array_equal(pfcs.labels(demo, subs, max_advance=advance), seg.labels)
+    with pytest.raises(ValueError, match="too short"):
+        pfcs.segment(demo, subs, mode="once", order="exact")
+    slow = np.r_[subs["right"], subs["up"] + subs["right"][-1]]
+    np.testing.assert_array_equal(pfcs.segment(slow, subs, max_advance=None).labels, pfcs.segment(slow, subs).labels)
+    np.testing.assert_array_equal(pfcs.segment(slow, subs, max_advance=2).labels, pfcs.segment(slow, subs).labels)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.5, True, "inf", float("nan")])
+def test_max_advance_must_be_a_positive_integer_or_inf(bad):
+    t = np.linspace(0, 1, 40)
+    with pytest.raises(ValueError, match="max_advance must be a positive integer or math.inf"):
+        pfcs.segment(np.c_[t, t], [np.c_[t, t]], max_advance=bad)
+
+
+def test_max_advance_is_refused_by_the_papers_metrics():
+    t = np.linspace(0, 1, 40)
+    for f in (pfcs.segment, pfcs.labels):
+        with pytest.raises(ValueError, match="max_advance applies to metric='warp' only"):
+            f(np.c_[t, t], [np.c_[t, t][:10]], metric="cos", max_advance=3)

@@ -58,4 +58,5 @@ def warp(
     vote: bool = False,
     memory_limit: Optional[int] = None,
     costs: bool = True,
+    max_advance: Optional[int] = None,
 ) -> list[tuple[int, int, int, int, float, float]]: ...

@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -292,6 +293,7 @@ def segment(
     stride: Optional[int] = None,
     order: Optional[Sequence[str]] = None,
     features: Optional[str] = None,
+    max_advance: Optional[float] = None,
 ) -> Segmentation:
     """Segment a demonstration into sub-tasks.
 
@@ -347,6 +349,14 @@ def segment(
         times the automatic stride (near ties between chains otherwise flip with the
         resolution); above 12 by a relaxation that is not guaranteed optimal. ``"exact"``:
         the optimal chain at ``stride`` alone.
+    max_advance : int or math.inf, optional
+        ``"warp"`` only: the most template frames one demonstration block may advance, so
+        the demonstration may be at most that many times as fast as a template (and any
+        slower). None: 2, the classic step pattern. ``math.inf``: any speed (a template may
+        skip any of its frames), which helps where one demonstration per sub-task is
+        longer than its occurrence (e.g. long idle stretches): on the table-setting task
+        with one demonstration per class 93.6% against 85.2% (mean of four recordings),
+        at about 1.6 times the time (docs/beyond.md).
 
     Returns
     -------
@@ -366,10 +376,10 @@ def segment(
     >>> [(s.name, s.start, s.stop) for s in seg.segments]  # the paper's rigid window
     [('right', 0, 50), (None, 50, 80), ('up', 80, 130)]
     """
-    return _segment(demo, subtasks, metric, mode, method, stride, order, features)
+    return _segment(demo, subtasks, metric, mode, method, stride, order, features, max_advance=max_advance)
 
 
-def _segment(demo, subtasks, metric, mode, method, stride=None, order=None, features=None, costs=True) -> Segmentation:
+def _segment(demo, subtasks, metric, mode, method, stride=None, order=None, features=None, costs=True, max_advance=None) -> Segmentation:
     """:func:`segment`; ``costs=False`` (the labels alone): ``metric="warp"`` skips the
     confidences and leaves the costs as computed (on the data scaled to [1, 2), so none can
     be out of float64's range; the segments are the same)."""
@@ -389,9 +399,11 @@ def _segment(demo, subtasks, metric, mode, method, stride=None, order=None, feat
     names, ys, owner, named = _subtask_arrays(subtasks)
     messages = _template_names(names, owner, named)
     if metric == "warp":
-        return _warp(x, ys, owner, names, messages, mode, method, stride, order, features, channels, costs)
+        return _warp(x, ys, owner, names, messages, mode, method, stride, order, features, channels, costs, max_advance)
     if stride is not None:
         raise ValueError("stride applies to metric='warp' only")
+    if max_advance is not None:
+        raise ValueError("max_advance applies to metric='warp' only (the paper's metrics slide rigid windows)")
     if order is not None:
         raise ValueError("order applies to metric='warp' only")
     labels, curves, runs = _pfcs.segment(x, ys, messages, metric, mode, method, _memory_limit())
@@ -468,7 +480,20 @@ def _order_indices(order, names: tuple[str, ...], mode: str) -> list[int]:
     return out
 
 
-def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, features="auto", channels=None, costs=True) -> Segmentation:
+def _max_advance(value: Any) -> Optional[int]:
+    """``max_advance`` as the core takes it: None (the default, 2), a positive integer, or
+    the largest integer for ``math.inf``."""
+    if value is None:
+        return None
+    if isinstance(value, float) and value == math.inf:
+        return sys.maxsize
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"max_advance must be a positive integer or math.inf (any speed), got {value!r}")
+    return int(min(value, sys.maxsize))
+
+
+def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, features="auto", channels=None, costs=True,
+          max_advance=None) -> Segmentation:
     """The core's ``WarpSegmenter``: the default features per channel, and with the order not
     given (up to 12 sub-tasks, not 'repeat') the majority order of three resolutions."""
     if stride is None:
@@ -480,7 +505,7 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, featu
     classes = None if order in (None, "exact") else _order_indices(order, names, mode)
     rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes, runner_up=costs,
                       features=features, channels=channels, vote=order is None, memory_limit=_memory_limit(),
-                      costs=costs)
+                      costs=costs, max_advance=_max_advance(max_advance))
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
     for cls, _tpl, start, stop, cost, conf in rows:
@@ -518,6 +543,7 @@ def labels(
     stride: Optional[int] = None,
     order: Optional[Sequence[str]] = None,
     features: Optional[str] = None,
+    max_advance: Optional[float] = None,
 ) -> np.ndarray:
     """Only the labels of :func:`segment`, for recordings too long to keep curves and scores.
 
@@ -542,8 +568,10 @@ def labels(
     True
     """
     metric, mode = _metric_and_mode(metric, mode)
+    if metric != "warp" and max_advance is not None:
+        raise ValueError("max_advance applies to metric='warp' only (the paper's metrics slide rigid windows)")
     if metric == "warp" or _channels_input(demo):
-        return _segment(demo, subtasks, metric, mode, method, stride, order, features, costs=False).labels
+        return _segment(demo, subtasks, metric, mode, method, stride, order, features, costs=False, max_advance=max_advance).labels
     method = _choice(method, METHODS, "method")
     x = as_matrix(demo, "the demonstration")
     names, ys, owner, named = _subtask_arrays(subtasks)

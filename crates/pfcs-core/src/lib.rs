@@ -87,7 +87,8 @@ pub use segment::{result_bytes, segments, similarity, validate, Segment, Segment
 pub use side_by_side::side_by_side;
 pub use stream::{Detection, StreamSegmenter};
 pub use warp::{
-    auto_stride, block_mean, Occurrence, WarpSegment, Warper, FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES,
+    auto_stride, block_mean, Occurrence, WarpSegment, Warper, DEFAULT_MAX_ADVANCE,
+    FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES,
 };
 pub use warp_segmenter::{WarpSegmenter, VOTE_RESOLUTIONS};
 pub use warp_stream::WarpStream;

@@ -44,8 +44,8 @@ mod chain;
 mod relax;
 
 use chain::Chain;
-pub use chain::Occurrence;
 pub(crate) use chain::{best_single, prefix_costs};
+pub use chain::{Occurrence, DEFAULT_MAX_ADVANCE};
 
 /// Most classes [`Occurrence::Once`] and [`Occurrence::Subset`] solve exactly with the order
 /// unknown (their chain has `2^C` states); above, by Lagrangian relaxation.
@@ -111,6 +111,12 @@ pub struct Warper {
     /// Polled every millisecond or so of work: once cancelled, [`Warper::segment`] stops
     /// and returns [`Error::Interrupted`].
     pub cancel: Cancel,
+    /// The most template frames one demonstration block may advance (the step pattern:
+    /// a template advances `0..=max_advance` frames per block, so the demonstration may be
+    /// at most `max_advance` times as fast as a template, and arbitrarily slower). The
+    /// default, [`DEFAULT_MAX_ADVANCE`] (2), is the classic pattern; `usize::MAX` lets a
+    /// block skip any number of frames (a running minimum). Values below 1 are taken as 1.
+    pub max_advance: usize,
 }
 
 impl Default for Warper {
@@ -123,6 +129,7 @@ impl Default for Warper {
             runner_up: true,
             memory_limit: None,
             cancel: Cancel::never(),
+            max_advance: DEFAULT_MAX_ADVANCE,
         }
     }
 }
@@ -368,22 +375,32 @@ impl Warper {
         let yv: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
         let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
         let cancel = &self.cancel;
+        let advance = self.max_advance;
         let found = match (&self.order, self.occurrence) {
             (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
                 .polling(cancel)
+                .advancing(advance)
                 .run(x.view()),
             (None, Occurrence::Repeat) => Chain::of(Occurrence::Repeat, &yv, classes, n_classes)
                 .polling(cancel)
+                .advancing(advance)
                 .run(x.view()),
             (None, occurrence) if exact => Chain::of(occurrence, &yv, classes, n_classes)
                 .polling(cancel)
+                .advancing(advance)
                 .run(x.view()),
-            (None, occurrence) => {
-                relax::search(occurrence, x.view(), &yv, classes, n_classes, cancel)
-            }
+            (None, occurrence) => relax::search(
+                occurrence,
+                x.view(),
+                &yv,
+                classes,
+                n_classes,
+                cancel,
+                advance,
+            ),
         };
         cancel.check()?;
-        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s))?;
+        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, self.max_advance))?;
         let t = demo.nrows();
         let segs: Vec<WarpSegment> = found
             .into_iter()
@@ -393,7 +410,7 @@ impl Warper {
                     .map(|j| yv[j])
                     .collect();
                 let runner_up = if self.runner_up {
-                    best_single(x.slice(ndarray::s![a..b, ..]), &others, cancel)
+                    best_single(x.slice(ndarray::s![a..b, ..]), &others, cancel, advance)
                 } else {
                     f64::NAN
                 };
@@ -438,11 +455,23 @@ pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegm
         .collect()
 }
 
-fn no_alignment(t: usize, s: usize) -> Error {
+fn no_alignment(t: usize, s: usize, advance: usize) -> Error {
+    let pace = match advance.max(1) {
+        1 => "no faster than a sub-task, so it needs at least each sub-task's length".to_string(),
+        2 => "at most twice as fast as a sub-task, so it needs at least half of each \
+              sub-task's length"
+            .to_string(),
+        a if a < usize::MAX => format!(
+            "at most {a} times as fast as a sub-task (max_advance {a}), so it needs at least \
+             1/{a} of each sub-task's length"
+        ),
+        _ => "any faster than a sub-task, but it needs at least one block (stride samples) \
+              per sub-task"
+            .to_string(),
+    };
     Error::ShapeMismatch(format!(
         "the demonstration ({t} samples) is too short to be explained by the sub-tasks: \
-         warping lets it run at most twice as fast as a sub-task, so it needs at least half \
-         of each sub-task's length (with occurrence 'once', of every class together; \
+         warping lets it run {pace} (with occurrence 'once', of every class together; \
          stride {s}); pass a longer demonstration, fewer sub-tasks or occurrence 'repeat'"
     ))
 }
@@ -637,6 +666,7 @@ mod tests {
                 demo.slice(ndarray::s![s.start..s.stop, ..]),
                 &[y.view()],
                 &Cancel::never(),
+                DEFAULT_MAX_ADVANCE,
             );
             assert!(
                 (direct - s.cost).abs() <= 1e-12 * direct.max(1.0),
@@ -910,7 +940,7 @@ mod tests {
                 assert!(one.len() == 1 && one[0].class == 2);
                 assert!(close(
                     one[0].cost,
-                    best_single(demo.view(), &[views[2]], &Cancel::never())
+                    best_single(demo.view(), &[views[2]], &Cancel::never(), 2)
                 ));
             }
         }

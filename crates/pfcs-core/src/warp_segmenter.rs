@@ -82,11 +82,14 @@ struct Fine<'a> {
     /// The scale the chain was computed at (so the costs are comparable with its own).
     unit: Scaler,
     cancel: &'a Cancel,
+    /// [`Warper::max_advance`].
+    advance: usize,
 }
 
 impl Fine<'_> {
     fn refine(&self, segs: &mut [WarpSegment], s0: usize, runner_up: bool) {
         let (x, classes, s, cancel) = (self.x, self.classes, self.s, self.cancel);
+        let advance = self.advance;
         let fine: Vec<Array2<f64>> = self
             .ys
             .iter()
@@ -116,11 +119,13 @@ impl Fine<'_> {
                 frames.slice(s![..last, ..]),
                 &of_class(segs[k - 1].class, false),
                 cancel,
+                advance,
             );
             let right = prefix_costs(
                 frames.slice(s![first..;-1, ..]),
                 &of_class(segs[k].class, true),
                 cancel,
+                advance,
             );
             // of equal costs the boundary nearest the automatic one
             let best = (first..=last)
@@ -142,7 +147,12 @@ impl Fine<'_> {
             let xb = block_mean_scaled(x.slice(s![seg.start..seg.stop, ..]), s, self.unit);
             let (template, cost) = (0..fine.len())
                 .filter(|&j| classes[j] == seg.class)
-                .map(|j| (j, best_single(xb.view(), &[fine[j].view()], cancel)))
+                .map(|j| {
+                    (
+                        j,
+                        best_single(xb.view(), &[fine[j].view()], cancel, advance),
+                    )
+                })
                 .fold(
                     (seg.template, f64::INFINITY),
                     |m, c| if c.1 < m.1 { c } else { m },
@@ -157,7 +167,7 @@ impl Fine<'_> {
                     .filter(|&j| classes[j] != seg.class)
                     .map(|j| fine[j].view())
                     .collect();
-                best_single(xb.view(), &others, cancel)
+                best_single(xb.view(), &others, cancel, advance)
             };
         }
     }
@@ -260,6 +270,7 @@ impl WarpSegmenter {
                 s: asked,
                 unit: Scaler::to_unit(checked.1), // the chain's scale, from the one check
                 cancel: &warper.cancel,
+                advance: warper.max_advance,
             };
             fine.refine(&mut segs, s0, warper.runner_up);
             warper.cancel.check()?;
@@ -388,6 +399,7 @@ impl WarpSegmenter {
 mod tests {
     use super::*;
     use crate::warp::block_mean;
+    use crate::warp::DEFAULT_MAX_ADVANCE;
     use ndarray::{concatenate, Array2, Axis};
 
     fn ramp(from: [f64; 2], to: [f64; 2], n: usize) -> Array2<f64> {
@@ -478,6 +490,7 @@ mod tests {
                 block_mean(demo.slice(s![a..b, ..]), s).view(),
                 &[y.view()],
                 &Cancel::never(),
+                DEFAULT_MAX_ADVANCE,
             )
         };
         for s in [1, 2, 3] {

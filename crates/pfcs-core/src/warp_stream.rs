@@ -147,6 +147,8 @@ pub struct WarpStream {
     accept: Vec<usize>,
     /// A row leaving state `from` is entered from the best end in any state `<= from`.
     prefix: bool,
+    /// [`Warper::max_advance`] (at least 1).
+    advance: usize,
     // The programme's state: per cell cost, segment start (block) and record before it.
     cost: Vec<f64>,
     next: Vec<f64>,
@@ -363,6 +365,7 @@ impl WarpStream {
             states,
             accept,
             prefix,
+            advance: warper.max_advance.max(1),
             cost: vec![f64::INFINITY; cells],
             next: vec![f64::INFINITY; cells],
             start: vec![0; cells],
@@ -785,6 +788,7 @@ impl WarpStream {
                 ),
                 &self.dist[self.frame_at[row.template]..][..len],
                 (entry, k, eptr),
+                self.advance,
             );
             let last = self.next[o + len - 1];
             if last < self.new_cost[row.to] {
@@ -998,12 +1002,41 @@ fn relax(
     b: (&mut [f64], &mut [usize], &mut [u32]),
     dist: &[f64],
     entry: (f64, usize, u32),
+    advance: usize,
 ) {
     let (ac, ast, ap) = a;
     let (bc, bst, bp) = b;
     let len = ac.len();
     let min = |p: f64, q: f64| if p < q { p } else { q };
     let reach = |m: f64| m + 1e-12 * m.abs() + f64::MIN_POSITIVE;
+    if advance != 2 {
+        // advances of up to `advance` frames (scalar: O(advance) per cell), the candidates
+        // in the same order as below: frame i, i - 1, .., then the entry for frame 0
+        for i in 0..len {
+            let lo = i.saturating_sub(advance);
+            let mut m = ac[i];
+            for &c in ac[lo..i].iter().rev() {
+                m = min(c, m);
+            }
+            if i == 0 {
+                m = min(entry.0, m);
+            }
+            let r = reach(m);
+            let mut best = (0usize, NONE);
+            let mut any = false;
+            for g in (lo..=i).rev() {
+                if ac[g] <= r && (!any || ast[g] > best.0) {
+                    best = (ast[g], ap[g]);
+                    any = true;
+                }
+            }
+            if i == 0 && entry.0 <= r && (!any || entry.1 > best.0) {
+                best = (entry.1, entry.2);
+            }
+            (bc[i], bst[i], bp[i]) = (m + dist[i], best.0, best.1);
+        }
+        return;
+    }
     // of the candidates within reach, the latest start
     let pick = |m: f64, cands: &[(f64, usize, u32)]| {
         let r = reach(m);

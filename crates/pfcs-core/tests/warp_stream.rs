@@ -211,6 +211,54 @@ fn the_stream_equals_the_offline_warp_on_random_cases() {
 }
 
 #[test]
+fn the_stream_equals_the_offline_warp_at_every_max_advance() {
+    // the stream's own step loop for advances other than 2 (scalar) against the offline
+    // chain's window minima, including advances beyond every template's length
+    let mut rng = Rng(20261221);
+    let (mut compared, mut changed) = (0, 0);
+    for case_no in 0..240 {
+        let occurrence = [Occurrence::Repeat, Occurrence::Once, Occurrence::Subset][case_no % 3];
+        let (templates, classes, demo, _) = case(&mut rng, occurrence);
+        let views: Vec<_> = templates.iter().map(|y| y.view()).collect();
+        let max_advance = [1, 3, 4, 7, 30, usize::MAX][case_no % 6];
+        for stride in 1..=2 {
+            let warper = Warper {
+                occurrence,
+                stride,
+                runner_up: false,
+                max_advance,
+                ..Default::default()
+            };
+            let offline = warper.segment(demo.view(), &views, &classes);
+            let classic = Warper {
+                max_advance: 2,
+                ..warper.clone()
+            };
+            changed += (classic.segment(demo.view(), &views, &classes) != offline) as usize;
+            let mut stream = WarpStream::new(&warper, &views, &classes).unwrap();
+            let (got, tail) = stream_all(&mut rng, &mut stream, &demo);
+            let Ok(offline) = offline else {
+                assert!(
+                    tail.is_err(),
+                    "case {case_no}: offline fails, the stream not"
+                );
+                continue;
+            };
+            let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
+            online.extend(tail.unwrap());
+            if let Err(e) = same(&offline, &online) {
+                panic!(
+                    "case {case_no} {occurrence:?} max_advance {max_advance} stride {stride}: {e}"
+                );
+            }
+            compared += 1;
+        }
+    }
+    assert!(compared > 300, "{compared}");
+    assert!(changed > 50, "the advance changed only {changed} results");
+}
+
+#[test]
 fn the_stream_with_the_default_features_equals_the_offline_segmenter_without_vote() {
     let mut rng = Rng(7);
     for case_no in 0..120 {

@@ -366,9 +366,10 @@ type WarpRow = (usize, usize, usize, usize, f64, f64);
 /// `features` ("raw" or "auto"), `channels` (column ranges) and `vote` (the order by the
 /// majority of three resolutions) make it pfcs's default method (`WarpSegmenter`);
 /// `costs=False` returns the costs as computed (the data scaled to [1, 2)), for the labels
-/// alone: nothing can then be out of float64's range.
+/// alone: nothing can then be out of float64's range; `max_advance`: the most template
+/// frames one block may advance (`Warper::max_advance`, default 2).
 #[pyfunction]
-#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false, memory_limit=None, costs=true))]
+#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false, memory_limit=None, costs=true, max_advance=None))]
 #[allow(clippy::too_many_arguments)]
 fn warp<'py>(
     py: Python<'py>,
@@ -386,6 +387,7 @@ fn warp<'py>(
     vote: bool,
     memory_limit: Option<u128>,
     costs: bool,
+    max_advance: Option<usize>,
 ) -> PyResult<Vec<WarpRow>> {
     let warper = Warper {
         occurrence: parse::<Occurrence>(occurrence)?,
@@ -395,6 +397,7 @@ fn warp<'py>(
         runner_up,
         memory_limit,
         cancel: Cancel::never(),
+        max_advance: max_advance.unwrap_or(pfcs_core::DEFAULT_MAX_ADVANCE),
     };
     let segmenter = WarpSegmenter {
         warper,

@@ -219,6 +219,211 @@ fn back_step_portable(rev: &[f64], out: &mut [f64], dist: &[f64]) {
     }
 }
 
+/// The default [`Warper::max_advance`](crate::Warper::max_advance): a template advances 0, 1
+/// or 2 frames per demonstration block (the demonstration at most twice as fast).
+pub const DEFAULT_MAX_ADVANCE: usize = 2;
+
+#[inline(always)]
+fn fmin(p: f64, q: f64) -> f64 {
+    if p < q {
+        p
+    } else {
+        q
+    }
+}
+
+/// `out[i] = min(a[i..i + W]) + dist[i]` for every `i < out.len()` (`a` holds
+/// `out.len() + W - 1` values): `W` shifted slices in one pass (vector lanes over `i`).
+#[inline(always)]
+fn window_min_fixed<const W: usize>(a: &[f64], out: &mut [f64], dist: &[f64]) {
+    let n = out.len();
+    let s: [&[f64]; W] = std::array::from_fn(|j| &a[j..j + n]);
+    let dist = &dist[..n];
+    for (i, (o, &dd)) in out.iter_mut().zip(dist).enumerate() {
+        let mut m = s[0][i];
+        for sj in &s[1..] {
+            m = fmin(m, sj[i]);
+        }
+        *o = m + dd;
+    }
+}
+
+/// `out[i] = min(a[i..i + w]) + dist[i]` for every `i < out.len()` (`a` holds
+/// `out.len() + w - 1` values), for any width `w >= 1`: minima of widths 1, 2, 4, .. `p` by
+/// doubling (each a vectorised pass over shifted slices, in `t1` / `t2`), then the two
+/// overlapping windows of width `p` that cover `w`. Minima are exact, so this is the same
+/// value as the direct minimum.
+#[inline(always)]
+fn window_min(a: &[f64], w: usize, out: &mut [f64], dist: &[f64], t1: &mut [f64], t2: &mut [f64]) {
+    let n = out.len();
+    match w {
+        1 => return window_min_fixed::<1>(a, out, dist),
+        2 => return window_min_fixed::<2>(a, out, dist),
+        3 => return window_min_fixed::<3>(a, out, dist),
+        4 => return window_min_fixed::<4>(a, out, dist),
+        5 => return window_min_fixed::<5>(a, out, dist),
+        6 => return window_min_fixed::<6>(a, out, dist),
+        7 => return window_min_fixed::<7>(a, out, dist),
+        8 => return window_min_fixed::<8>(a, out, dist),
+        9 => return window_min_fixed::<9>(a, out, dist),
+        _ => {}
+    }
+    let total = n + w - 1;
+    let a = &a[..total];
+    // level 1: width 2 from `a` into t1
+    let mut p = 1;
+    let mut len = total - 1; // values of width 2p valid in the destination
+    {
+        let dst = &mut t1[..len];
+        for (d, (&x, &y)) in dst.iter_mut().zip(a[..len].iter().zip(&a[1..=len])) {
+            *d = fmin(x, y);
+        }
+    }
+    p *= 2;
+    let mut in_t1 = true;
+    while 2 * p <= w {
+        let next = len - p;
+        let (src, dst): (&[f64], &mut [f64]) = if in_t1 {
+            (&t1[..len], &mut t2[..next])
+        } else {
+            (&t2[..len], &mut t1[..next])
+        };
+        for (d, (&x, &y)) in dst
+            .iter_mut()
+            .zip(src[..next].iter().zip(&src[p..p + next]))
+        {
+            *d = fmin(x, y);
+        }
+        len = next;
+        p *= 2;
+        in_t1 = !in_t1;
+    }
+    let src: &[f64] = if in_t1 { &t1[..len] } else { &t2[..len] };
+    let r = w - p; // 0 <= r < p: windows [i, i + p) and [i + r, i + r + p) cover [i, i + w)
+    for (i, (o, &dd)) in out.iter_mut().zip(&dist[..n]).enumerate() {
+        *o = fmin(src[i], src[i + r]) + dd;
+    }
+}
+
+/// `b[f] = min(start, a[0..=f]) + dist[f]` for every `f < b.len()`: a running minimum, a
+/// serial scan, run as four interleaved scans of the row's quarters (independent chains of
+/// `min`, so their latencies overlap) whose carries are then applied in a vectorised pass.
+/// Returns the minimum of `start` and all of `a[..b.len()]`.
+#[inline(always)]
+fn prefix_min(a: &[f64], b: &mut [f64], dist: &[f64], start: f64) -> f64 {
+    const K: usize = 4;
+    let n = b.len();
+    let (a, dist) = (&a[..n], &dist[..n]);
+    if n < 8 * K {
+        let mut m = start;
+        for ((bb, &x), &dd) in b.iter_mut().zip(a).zip(dist) {
+            m = fmin(m, x);
+            *bb = m + dd;
+        }
+        return m;
+    }
+    let c = n / K;
+    let inf = f64::INFINITY;
+    let mut m = [inf; K];
+    m[0] = start;
+    {
+        let ac: [&[f64]; K] = std::array::from_fn(|k| &a[k * c..(k + 1) * c]);
+        let mut chunks = b[..K * c].chunks_exact_mut(c);
+        let bc: [&mut [f64]; K] = std::array::from_fn(|_| chunks.next().expect("K chunks"));
+        for i in 0..c {
+            for k in 0..K {
+                m[k] = fmin(m[k], ac[k][i]);
+                bc[k][i] = m[k];
+            }
+        }
+    }
+    // the last chunk runs on to the end
+    for (bb, &x) in b[K * c..].iter_mut().zip(&a[K * c..]) {
+        m[K - 1] = fmin(m[K - 1], x);
+        *bb = m[K - 1];
+    }
+    // chunk k: the minimum of the chunks before it, then the distances
+    let mut carry = inf;
+    for k in 0..K {
+        let hi = if k + 1 == K { n } else { (k + 1) * c };
+        let (bk, dk) = (&mut b[k * c..hi], &dist[k * c..hi]);
+        if k == 0 {
+            for (bb, &dd) in bk.iter_mut().zip(dk) {
+                *bb += dd;
+            }
+        } else {
+            for (bb, &dd) in bk.iter_mut().zip(dk) {
+                *bb = fmin(*bb, carry) + dd;
+            }
+        }
+        carry = fmin(carry, m[k]);
+    }
+    carry
+}
+
+/// Scratch buffers of the wide windows (twice a template's length).
+pub(super) struct Scratch {
+    t1: Vec<f64>,
+    t2: Vec<f64>,
+}
+
+impl Scratch {
+    pub(super) fn new(len: usize) -> Self {
+        Scratch {
+            t1: vec![0.0; len],
+            t2: vec![0.0; len],
+        }
+    }
+}
+
+/// One time step of one template's column with advances of up to `jmax` frames:
+/// `b[f] = dist[f] + min(a[f - jmax ..= f])` (clipped at frame 0), frame 0 also from
+/// `entry`. `jmax = 2` is [`relax`]; `jmax >= len - 1` a running minimum.
+#[inline(always)]
+fn relax_wide(a: &[f64], b: &mut [f64], dist: &[f64], entry: f64, jmax: usize, sc: &mut Scratch) {
+    let len = a.len();
+    if jmax >= len - 1 {
+        prefix_min(a, b, dist, f64::INFINITY);
+    } else {
+        // frames < jmax: windows clipped at frame 0 (a running minimum)
+        prefix_min(a, &mut b[..jmax], dist, f64::INFINITY);
+        window_min(
+            a,
+            jmax + 1,
+            &mut b[jmax..],
+            &dist[jmax..],
+            &mut sc.t1,
+            &mut sc.t2,
+        );
+    }
+    // the entry reaches frame 0 only
+    b[0] = fmin(entry, a[0]) + dist[0];
+}
+
+/// [`back_step`] with advances of up to `jmax` frames:
+/// `out[m] = dist[m] + min(rev[m ..= m + jmax])` (clipped at the last frame; `rev` holds at
+/// least `out.len()` values, any beyond are ignored).
+#[inline(always)]
+fn back_step_wide(rev: &[f64], out: &mut [f64], dist: &[f64], jmax: usize, sc: &mut Scratch) {
+    let len = out.len();
+    let head = len.saturating_sub(jmax); // frames whose window lies inside the template
+    if head > 0 {
+        window_min(
+            rev,
+            jmax + 1,
+            &mut out[..head],
+            &dist[..head],
+            &mut sc.t1,
+            &mut sc.t2,
+        );
+    }
+    let mut m = f64::INFINITY;
+    for f in (head..len).rev() {
+        m = fmin(m, rev[f]);
+        out[f] = m + dist[f];
+    }
+}
+
 /// A chain's segments: (template, start, stop, cost).
 pub(super) type Segments = Vec<(usize, usize, usize, f64)>;
 
@@ -248,6 +453,8 @@ pub(super) struct Chain {
     /// Polled between samples; once cancelled the passes stop early (their results are
     /// then meaningless, and the caller returns [`Error::Interrupted`]).
     cancel: Cancel,
+    /// The most frames a template advances per sample (at least 1; 2: [`relax`]).
+    advance: usize,
 }
 
 impl Chain {
@@ -281,12 +488,19 @@ impl Chain {
             accept,
             prefix: false,
             cancel: Cancel::never(),
+            advance: DEFAULT_MAX_ADVANCE,
         }
     }
 
     /// The chain, stopping early once `cancel` is cancelled.
     pub(super) fn polling(mut self, cancel: &Cancel) -> Self {
         self.cancel = cancel.clone();
+        self
+    }
+
+    /// The chain with templates advancing up to `advance` frames per sample (at least 1).
+    pub(super) fn advancing(mut self, advance: usize) -> Self {
+        self.advance = advance.max(1);
         self
     }
 
@@ -440,6 +654,12 @@ impl Chain {
         // The running minimum of the previous sample's end costs (prefix chains only).
         let mut pre = vec![inf; if self.prefix { states } else { 0 }];
         let every = Cancel::every(cells + dist.len());
+        let wide = self.advance != 2;
+        let mut scratch = Scratch::new(if wide {
+            lens.iter().copied().max().unwrap_or(0)
+        } else {
+            0
+        });
         for k in 0..t {
             if k % every == 0 && self.cancel.is_cancelled() {
                 break; // `end_cost` is short: callers check `cancel` before using it
@@ -471,7 +691,12 @@ impl Chain {
                 }
                 let (o, len) = (row.offset, lens[row.template]);
                 let dj = &dist[self.frames.offset[row.template]..][..len];
-                relax(&cost[o..o + len], &mut next[o..o + len], dj, entry);
+                if wide {
+                    let (a, b) = (&cost[o..o + len], &mut next[o..o + len]);
+                    relax_wide(a, b, dj, entry, self.advance, &mut scratch);
+                } else {
+                    relax(&cost[o..o + len], &mut next[o..o + len], dj, entry);
+                }
                 let last = next[o + len - 1];
                 let e = k * states + row.to;
                 if last < end_cost[e] {
@@ -598,6 +823,7 @@ impl Chain {
         let (mut rev, mut nxt) = (vec![inf; len + 2], vec![inf; len + 2]);
         let mut dist = vec![0.0; len];
         let (mut best, mut start) = (inf, last);
+        let mut scratch = Scratch::new(if self.advance == 2 { 0 } else { len });
         let every = Cancel::every(3 * len);
         for a in (0..=last).rev() {
             if (last - a) % every == every - 1 && self.cancel.is_cancelled() {
@@ -609,7 +835,11 @@ impl Chain {
                 nxt[..len].fill(inf);
                 nxt[len - 1] = dist[len - 1]; // 0 + dist: the segment ends on the last frame
             } else {
-                back_step(&rev, &mut nxt[..len], &dist);
+                if self.advance == 2 {
+                    back_step(&rev, &mut nxt[..len], &dist);
+                } else {
+                    back_step_wide(&rev, &mut nxt[..len], &dist, self.advance, &mut scratch);
+                }
             }
             std::mem::swap(&mut rev, &mut nxt);
             let total = rev[0] + before(a);
@@ -635,12 +865,13 @@ pub(crate) fn prefix_costs(
     x: ArrayView2<f64>,
     ys: &[ArrayView2<f64>],
     cancel: &Cancel,
+    advance: usize,
 ) -> Vec<f64> {
     let mut out = vec![f64::INFINITY; x.nrows()];
     if ys.is_empty() || x.nrows() == 0 {
         return out;
     }
-    let chain = Chain::single(ys).polling(cancel);
+    let chain = Chain::single(ys).polling(cancel).advancing(advance);
     let x = x.as_standard_layout();
     let (end_cost, _) = chain.forward(x.as_slice().expect("standard layout"), x.ncols());
     for (o, c) in out.iter_mut().zip(end_cost.chunks(chain.states)) {
@@ -650,11 +881,16 @@ pub(crate) fn prefix_costs(
 }
 
 /// The least cost of warping one of `ys` onto all of `x`; `inf` if none fits.
-pub(crate) fn best_single(x: ArrayView2<f64>, ys: &[ArrayView2<f64>], cancel: &Cancel) -> f64 {
+pub(crate) fn best_single(
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    cancel: &Cancel,
+    advance: usize,
+) -> f64 {
     if ys.is_empty() || x.nrows() == 0 {
         return f64::INFINITY;
     }
-    Chain::single(ys).polling(cancel).cost(x)
+    Chain::single(ys).polling(cancel).advancing(advance).cost(x)
 }
 
 #[cfg(test)]
@@ -697,5 +933,182 @@ mod tests {
             frames.distances_of(1, &xk, &mut second);
             assert_eq!(bits(&second), want(&ys[1]), "d={d}");
         }
+    }
+
+    /// A reproducible sequence in `[0, 1)` (with repeats, so minima tie).
+    fn noise(n: usize, seed: u64) -> Vec<f64> {
+        let mut z = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        (0..n)
+            .map(|_| {
+                z ^= z << 13;
+                z ^= z >> 7;
+                z ^= z << 17;
+                ((z >> 11) % 97) as f64 / 97.0
+            })
+            .collect()
+    }
+
+    const ADVANCES: [usize; 16] = [
+        1,
+        2,
+        3,
+        4,
+        5,
+        7,
+        8,
+        9,
+        10,
+        15,
+        16,
+        17,
+        31,
+        64,
+        1000,
+        usize::MAX,
+    ];
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|v| v.to_bits()).collect()
+    }
+
+    #[test]
+    fn wide_steps_are_their_definitions() {
+        // relax_wide / back_step_wide: the minimum over the window (clipped at the ends)
+        // plus the distance, bit for bit, for every advance (wider than the template too);
+        // at 2 the same bits as the classic relax / back_step
+        for len in [1, 2, 3, 4, 5, 9, 17, 31, 32, 33, 40, 64, 100, 257] {
+            for (seed, &jmax) in ADVANCES.iter().enumerate() {
+                let a = noise(len, seed as u64 + 7 * len as u64);
+                let dist = noise(len, 1000 + seed as u64);
+                let entry = [0.01, f64::INFINITY, 0.5][seed % 3];
+                let mut sc = Scratch::new(len);
+                let mut got = vec![f64::NAN; len];
+                relax_wide(&a, &mut got, &dist, entry, jmax, &mut sc);
+                let want: Vec<f64> = (0..len)
+                    .map(|f| {
+                        let lo = f.saturating_sub(jmax);
+                        let mut m = a[lo..=f].iter().fold(f64::INFINITY, |m, &v| m.min(v));
+                        if f == 0 {
+                            m = m.min(entry);
+                        }
+                        m + dist[f]
+                    })
+                    .collect();
+                assert_eq!(bits(&got), bits(&want), "relax len={len} J={jmax}");
+                if jmax == 2 {
+                    let mut classic = vec![f64::NAN; len];
+                    relax(&a, &mut classic, &dist, entry);
+                    assert_eq!(bits(&got), bits(&classic), "relax len={len}");
+                }
+                // backwards: rev with two trailing infinities (as start_of keeps it)
+                let mut rev = a.clone();
+                rev.extend([f64::INFINITY; 2]);
+                let mut got = vec![f64::NAN; len];
+                back_step_wide(&rev, &mut got, &dist, jmax, &mut sc);
+                let want: Vec<f64> = (0..len)
+                    .map(|m| {
+                        let hi = m.saturating_add(jmax).min(len - 1);
+                        a[m..=hi].iter().fold(f64::INFINITY, |x, &v| x.min(v)) + dist[m]
+                    })
+                    .collect();
+                assert_eq!(bits(&got), bits(&want), "back_step len={len} J={jmax}");
+                if jmax == 2 {
+                    let mut classic = vec![f64::NAN; len];
+                    back_step(&rev, &mut classic, &dist);
+                    assert_eq!(bits(&got), bits(&classic), "back_step len={len}");
+                }
+            }
+        }
+    }
+
+    /// The repeat chain's cost by the definition: a full table per template, frame `f` at
+    /// sample `k` from frames `f - jmax ..= f` at `k - 1`, frame 0 also from the best end at
+    /// `k - 1` (0 before the first sample).
+    fn repeat_cost_by_definition(x: &Array2<f64>, ys: &[Array2<f64>], jmax: usize) -> f64 {
+        let t = x.nrows();
+        let d2 = |k: usize, y: &Array2<f64>, f: usize| {
+            let mut s = (x[[k, 0]] - y[[f, 0]]) * (x[[k, 0]] - y[[f, 0]]);
+            for c in 1..x.ncols() {
+                s += (x[[k, c]] - y[[f, c]]) * (x[[k, c]] - y[[f, c]]);
+            }
+            s
+        };
+        let mut cols: Vec<Vec<f64>> = ys.iter().map(|y| vec![f64::INFINITY; y.nrows()]).collect();
+        let mut end = 0.0;
+        for k in 0..t {
+            let mut new_end = f64::INFINITY;
+            for (y, col) in ys.iter().zip(cols.iter_mut()) {
+                let prev = col.clone();
+                for f in 0..y.nrows() {
+                    let lo = f.saturating_sub(jmax);
+                    let mut m = prev[lo..=f].iter().fold(f64::INFINITY, |m, &v| m.min(v));
+                    if f == 0 {
+                        m = m.min(end);
+                    }
+                    col[f] = m + d2(k, y, f);
+                }
+                new_end = new_end.min(col[y.nrows() - 1]);
+            }
+            end = new_end;
+        }
+        end
+    }
+
+    #[test]
+    fn wide_chains_cost_their_definition_and_trace_back_to_it() {
+        let mk = |n: usize, seed: u64| {
+            let v = noise(2 * n, seed);
+            Array2::from_shape_fn((n, 2), |(m, c)| v[2 * m + c] + 0.02 * m as f64)
+        };
+        let x = mk(150, 1);
+        let ys = [mk(12, 2), mk(40, 3), mk(5, 4), mk(70, 5)];
+        let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
+        let classes = [0, 1, 2, 1];
+        let never = Cancel::never();
+        for &jmax in &ADVANCES {
+            let want = repeat_cost_by_definition(&x, &ys, jmax);
+            let chain = Chain::of(Occurrence::Repeat, &views, &classes, 3).advancing(jmax);
+            assert_eq!(chain.cost(x.view()).to_bits(), want.to_bits(), "J={jmax}");
+            // the trace-back: segments cover the input, each costs its template's warp
+            let segs = chain.run(x.view()).expect("a chain");
+            assert_eq!((segs[0].1, segs.last().unwrap().2), (0, x.nrows()));
+            let mut total = 0.0;
+            for w in segs.windows(2) {
+                assert_eq!(w[0].2, w[1].1);
+            }
+            for &(j, a, b, cost) in &segs {
+                let alone = best_single(x.slice(ndarray::s![a..b, ..]), &[views[j]], &never, jmax);
+                assert!(
+                    (alone - cost).abs() <= 1e-9 * want,
+                    "J={jmax}: {alone} {cost}"
+                );
+                total += cost;
+            }
+            assert!(
+                (total - want).abs() <= 1e-9 * want,
+                "J={jmax}: {total} {want}"
+            );
+            // wider advances never cost more (the step pattern only gains moves)
+            if jmax > 1 {
+                let narrower = Chain::of(Occurrence::Repeat, &views, &classes, 3)
+                    .advancing(jmax / 2)
+                    .cost(x.view());
+                assert!(want <= narrower);
+            }
+            // the exact once-chain too: its single segments cost their definitions
+            let once = Chain::of(Occurrence::Once, &views, &classes, 3).advancing(jmax);
+            let segs = once.run(x.view()).expect("a once chain");
+            for &(j, a, b, cost) in &segs {
+                let alone = best_single(x.slice(ndarray::s![a..b, ..]), &[views[j]], &never, jmax);
+                assert!(
+                    (alone - cost).abs() <= 1e-9 * want.max(cost),
+                    "J={jmax}: {alone} {cost}"
+                );
+            }
+        }
+        // 2 is the default chain, bit for bit
+        let a = Chain::of(Occurrence::Once, &views, &classes, 3);
+        let b = Chain::of(Occurrence::Once, &views, &classes, 3).advancing(2);
+        assert_eq!(a.run(x.view()), b.run(x.view()));
     }
 }

@@ -50,6 +50,7 @@ pub(super) fn search(
     classes: &[usize],
     n_classes: usize,
     cancel: &Cancel,
+    advance: usize,
 ) -> Option<Segments> {
     let subset = occurrence == Occurrence::Subset;
     let mut price = vec![0.0; n_classes];
@@ -59,7 +60,11 @@ pub(super) fn search(
         if cancel.is_cancelled() {
             return None;
         }
-        let Some(relaxed) = Chain::priced(ys, classes, &price).polling(cancel).run(x) else {
+        let Some(relaxed) = Chain::priced(ys, classes, &price)
+            .polling(cancel)
+            .advancing(advance)
+            .run(x)
+        else {
             break; // not even a free chain fits: neither does a constrained one
         };
         let mut count = vec![0usize; n_classes];
@@ -85,9 +90,10 @@ pub(super) fn search(
         let candidate = if feasible {
             Some(relaxed.clone())
         } else {
-            let order = order_of(x, ys, classes, n_classes, &relaxed, cancel);
+            let order = order_of(x, ys, classes, n_classes, &relaxed, cancel, advance);
             Chain::ordered(occurrence, ys, classes, &order)
                 .polling(cancel)
+                .advancing(advance)
                 .run(x)
         };
         if let Some(c) = candidate {
@@ -136,24 +142,24 @@ pub(super) fn search(
         }
     }
     if occurrence == Occurrence::Once {
-        if let Some((u, segs)) = best.take() {
-            best = Some(swap_search(x, ys, classes, u, segs, bound, cancel));
+        if let Some(found) = best.take() {
+            best = Some(swap_search(x, ys, classes, found, bound, cancel, advance));
         }
     }
     best.map(|(_, s)| s)
 }
 
-/// A local search on the best `Once` chain's order while it is above the bound: swaps of
-/// neighbours, each tried by the known-order programme (one linear pass), a better chain
-/// kept; at most [`SWAP_PASSES`] `x C` passes.
+/// A local search on the best `Once` chain's order (its cost and segments) while it is
+/// above the bound: swaps of neighbours, each tried by the known-order programme (one
+/// linear pass), a better chain kept; at most [`SWAP_PASSES`] `x C` passes.
 fn swap_search(
     x: ArrayView2<f64>,
     ys: &[ArrayView2<f64>],
     classes: &[usize],
-    mut upper: f64,
-    mut segs: Segments,
+    (mut upper, mut segs): (f64, Segments),
     bound: f64,
     cancel: &Cancel,
+    advance: usize,
 ) -> (f64, Segments) {
     let mut order: Vec<usize> = segs.iter().map(|s| classes[s.0]).collect();
     let optimal = |u: f64| u - bound <= 1e-9 * u.abs();
@@ -167,7 +173,9 @@ fn swap_search(
             }
             passes -= 1;
             order.swap(i, i + 1);
-            let chain = Chain::ordered(Occurrence::Once, ys, classes, &order).polling(cancel);
+            let chain = Chain::ordered(Occurrence::Once, ys, classes, &order)
+                .polling(cancel)
+                .advancing(advance);
             match chain.run(x) {
                 Some(c) if chain_cost(&c) < upper * (1.0 - 1e-12) => {
                     (upper, segs, improved) = (chain_cost(&c), c, true);
@@ -193,6 +201,7 @@ fn order_of(
     n_classes: usize,
     relaxed: &Segments,
     cancel: &Cancel,
+    advance: usize,
 ) -> Vec<usize> {
     // (position key, tie-break, class)
     let mut keys: Vec<(f64, f64, usize)> = Vec::with_capacity(n_classes);
@@ -212,7 +221,7 @@ fn order_of(
             .filter(|&j| classes[j] == c)
             .map(|j| ys[j])
             .collect();
-        let chain = Chain::single(&mine).polling(cancel);
+        let chain = Chain::single(&mine).polling(cancel).advancing(advance);
         let (mut at, mut extra) = (0, f64::INFINITY);
         for (i, &(_, a, b, cost)) in relaxed.iter().enumerate() {
             let e = chain.cost(x.slice(ndarray::s![a..b, ..])) - cost;
