@@ -22,9 +22,10 @@ decided from the templates alone.
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -34,10 +35,11 @@ from ..segment import segment
 from . import gripper_labels
 from .table_setting import SAVGOL, TASK
 
-#: Methods by name: (channels, preprocessing, metric, mode, features). "paper" rows are the
+#: Methods by name: (channels, preprocessing, metric, mode, features[, further keywords of
+#: :func:`pfcs.segment`]). "paper" rows are the
 #: paper's metrics and modes as published; "pfcs" rows are this library's method
 #: (``features="raw"``: the values as given; ``None``: the default, :mod:`pfcs.features`).
-METHODS: Dict[str, Tuple[Tuple[str, ...], str, str, Optional[str], Optional[str]]] = {
+METHODS: Dict[str, Tuple[Any, ...]] = {
     "paper: savgol301 COS gaps": (("position",), "savgol", "cos", "gaps", None),
     "paper: savgol301 COS fill": (("position",), "savgol", "cos", "fill", None),
     "paper: gcv COS gaps": (("position",), "gcv", "cos", "gaps", None),
@@ -46,6 +48,7 @@ METHODS: Dict[str, Tuple[Tuple[str, ...], str, str, Optional[str], Optional[str]
     "paper: raw CCS gaps": (("position",), "raw", "ccs", "gaps", None),
     "pfcs: default, position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None),
     "pfcs: default, position": (("position",), "raw", "warp", None, None),
+    "pfcs: default with max_advance=inf, position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None, {"max_advance": math.inf}),
     "pfcs: warp once, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once", None),
     "pfcs: warp repeat, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "repeat", None),
     "pfcs: warp subset, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "subset", None),
@@ -127,11 +130,12 @@ def run(
         choices = choices[::limit]
     out = []
     for name in methods:
-        chans, prep, metric, mode, features = METHODS[name]
+        chans, prep, metric, mode, features, *more = METHODS[name]
         for task in tasks:
             truth = truths[task].labels(classes)
             demo, subs = _inputs(data, task, chans, prep)
             kw = dict(metric=metric, mode=mode) if features is None else dict(metric=metric, mode=mode, features=features)
+            kw.update(*more)
             overall, per_class = {}, {}
             t0 = time.perf_counter()
             for ch in choices:
