@@ -455,7 +455,7 @@ pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegm
         .collect()
 }
 
-fn no_alignment(t: usize, s: usize, advance: usize) -> Error {
+pub(crate) fn no_alignment(t: usize, s: usize, advance: usize) -> Error {
     let pace = match advance.max(1) {
         1 => "no faster than a sub-task, so it needs at least each sub-task's length".to_string(),
         2 => "at most twice as fast as a sub-task, so it needs at least half of each \

@@ -71,8 +71,8 @@ use crate::error::{Error, Input, Result};
 use crate::features::{online, Features, Online};
 use crate::scale::{largest_abs, ldexp, scaled, Scaler};
 use crate::warp::{
-    auto_stride, block_mean_scaled, check, check_order, Occurrence, WarpSegment, Warper,
-    MAX_ONCE_CLASSES,
+    auto_stride, block_mean_scaled, check, check_order, no_alignment, Occurrence, WarpSegment,
+    Warper, MAX_ONCE_CLASSES,
 };
 
 const NONE: u32 = u32::MAX;
@@ -615,13 +615,7 @@ impl WarpStream {
                      {t} samples; widen the beam or stream without one"
                 )));
             }
-            return Err(Error::ShapeMismatch(format!(
-                "the demonstration ({t} samples) is too short to be explained by the \
-                 sub-tasks: warping lets it run at most twice as fast as a sub-task, so it \
-                 needs at least half of each sub-task's length (with occurrence 'once', of \
-                 every class together; stride {s}); pass a longer demonstration, fewer \
-                 sub-tasks or occurrence 'repeat'"
-            )));
+            return Err(no_alignment(t, s, self.advance));
         }
         let mut chain = Vec::new();
         let mut r = best;

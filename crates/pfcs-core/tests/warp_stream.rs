@@ -3,7 +3,7 @@
 //! for every occurrence, known orders, strides 1 to 4 and random chunk sizes; memory stays
 //! bounded on a long stream and segments come out before the end.
 
-use ndarray::{s, Array2};
+use ndarray::{s, Array2, ArrayView2};
 use pfcs_core::{
     Error, Features, Kind, Occurrence, WarpSegment, WarpSegmenter, WarpStream, Warper,
 };
@@ -101,6 +101,31 @@ fn same(offline: &[WarpSegment], online: &[WarpSegment]) -> Result<(), String> {
     Ok(())
 }
 
+/// `demo` streamed through `warper` (random chunks) against the offline warp: `Ok(None)`
+/// where both refuse it, else the stream's segments and how many were final before the end.
+fn versus_offline(
+    rng: &mut Rng,
+    warper: &Warper,
+    views: &[ArrayView2<f64>],
+    classes: &[usize],
+    demo: &Array2<f64>,
+) -> Result<Option<(Vec<WarpSegment>, usize)>, String> {
+    let offline = warper.segment(demo.view(), views, classes);
+    let mut stream = WarpStream::new(warper, views, classes).unwrap();
+    let (got, tail) = stream_all(rng, &mut stream, demo);
+    let Ok(offline) = offline else {
+        return match tail {
+            Err(_) => Ok(None),
+            Ok(_) => Err("offline fails, the stream not".into()),
+        };
+    };
+    let early = got.len();
+    let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
+    online.extend(tail.map_err(|e| format!("the stream fails: {e}"))?);
+    same(&offline, &online)?;
+    Ok(Some((online, early)))
+}
+
 /// A random case: templates, classes, a demonstration made of warped templates with noise,
 /// and the sequence of classes it was made of.
 fn case(
@@ -185,22 +210,15 @@ fn the_stream_equals_the_offline_warp_on_random_cases() {
                     runner_up: false,
                     ..Default::default()
                 };
-                let offline = warper.segment(demo.view(), &views, &classes);
-                let mut stream = WarpStream::new(&warper, &views, &classes).unwrap();
-                let (got, tail) = stream_all(&mut rng, &mut stream, &demo);
-                let Ok(offline) = offline else {
-                    assert!(
-                        tail.is_err(),
-                        "case {case_no}: offline fails, the stream not"
-                    );
-                    continue;
+                let found = versus_offline(&mut rng, &warper, &views, &classes, &demo);
+                let (online, final_early) = match found {
+                    Ok(Some(found)) => found,
+                    Ok(None) => continue,
+                    Err(e) => {
+                        panic!("case {case_no} {occurrence:?} order {order:?} stride {stride}: {e}")
+                    }
                 };
-                early += got.len();
-                let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
-                online.extend(tail.unwrap());
-                if let Err(e) = same(&offline, &online) {
-                    panic!("case {case_no} {occurrence:?} order {order:?} stride {stride}: {e}");
-                }
+                early += final_early;
                 assert!(online.iter().all(|s| s.runner_up.is_nan()));
                 compared += 1;
             }
@@ -229,29 +247,19 @@ fn the_stream_equals_the_offline_warp_at_every_max_advance() {
                 max_advance,
                 ..Default::default()
             };
-            let offline = warper.segment(demo.view(), &views, &classes);
             let classic = Warper {
                 max_advance: 2,
                 ..warper.clone()
             };
-            changed += (classic.segment(demo.view(), &views, &classes) != offline) as usize;
-            let mut stream = WarpStream::new(&warper, &views, &classes).unwrap();
-            let (got, tail) = stream_all(&mut rng, &mut stream, &demo);
-            let Ok(offline) = offline else {
-                assert!(
-                    tail.is_err(),
-                    "case {case_no}: offline fails, the stream not"
-                );
-                continue;
-            };
-            let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
-            online.extend(tail.unwrap());
-            if let Err(e) = same(&offline, &online) {
-                panic!(
+            changed += (classic.segment(demo.view(), &views, &classes)
+                != warper.segment(demo.view(), &views, &classes)) as usize;
+            match versus_offline(&mut rng, &warper, &views, &classes, &demo) {
+                Ok(Some(_)) => compared += 1,
+                Ok(None) => {}
+                Err(e) => panic!(
                     "case {case_no} {occurrence:?} max_advance {max_advance} stride {stride}: {e}"
-                );
+                ),
             }
-            compared += 1;
         }
     }
     assert!(compared > 300, "{compared}");

@@ -169,7 +169,7 @@ impl Frames {
 /// moves half the data it would with start samples carried along.
 #[inline(always)]
 fn relax(a: &[f64], b: &mut [f64], dist: &[f64], entry: f64) {
-    let min = |p: f64, q: f64| if p < q { p } else { q };
+    let min = fmin;
     let len = a.len();
     b[0] = min(entry, a[0]) + dist[0];
     if len > 1 {
