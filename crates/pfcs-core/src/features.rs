@@ -25,6 +25,7 @@ use std::ops::Range;
 use ndarray::{s, Array2, ArrayView2};
 
 use crate::buffer::unwritten;
+use crate::columns::fold_columns;
 use crate::error::{Error, Result};
 use crate::scale::{largest_abs, scaled, Scaler};
 
@@ -188,14 +189,14 @@ fn sums_of_squares(templates: &[Array2<f64>], width: usize) -> (Vec<f64>, usize)
         templates
             .iter()
             .map(|y| {
-                let ys = y.as_slice().expect("standard layout");
-                // column by column, each sum in row order
-                (0..width)
-                    .map(|c| {
-                        let column = ys.get(c..).unwrap_or_default().iter().step_by(width);
-                        column.fold(0.0, |a, &v| a + f(c, v))
-                    })
-                    .collect()
+                // each column's sum in row order
+                let mut acc = vec![0.0; width];
+                fold_columns(
+                    y.as_slice().expect("standard layout"),
+                    &mut acc,
+                    |c, a, v| a + f(c, v),
+                );
+                acc
             })
             .collect()
     }
@@ -267,6 +268,17 @@ impl Rest {
             .sum();
         d2 > self.tolerance * self.tolerance
     }
+
+    /// [`Rest::away`] of a row of unscaled values, each scaled by `sc` as it is read.
+    #[inline(always)]
+    fn away_scaled(&self, row: &[f64], sc: impl Fn(f64) -> f64) -> bool {
+        let d2: f64 = row[self.cols.clone()]
+            .iter()
+            .zip(&self.at)
+            .map(|(&v, a)| (sc(v) - a) * (sc(v) - a))
+            .sum();
+        d2 > self.tolerance * self.tolerance
+    }
 }
 
 /// Each column's range (largest minus smallest value) within one template, from one pass
@@ -276,12 +288,8 @@ fn ranges(y: &ArrayView2<f64>) -> Vec<f64> {
     let (mut lo, mut hi) = (vec![f64::INFINITY; d], vec![f64::NEG_INFINITY; d]);
     let y = y.as_standard_layout();
     let ys = y.as_slice().expect("standard layout");
-    for r in ys.chunks_exact(d.max(1)) {
-        for ((l, h), &v) in lo.iter_mut().zip(hi.iter_mut()).zip(r) {
-            *l = l.min(v);
-            *h = h.max(v);
-        }
-    }
+    fold_columns(ys, &mut lo, |_, l, v| l.min(v));
+    fold_columns(ys, &mut hi, |_, h, v| h.max(v));
     hi.iter().zip(&lo).map(|(h, l)| h - l).collect()
 }
 
@@ -357,8 +365,8 @@ impl Plan {
     }
 
     /// [`Plan::apply`] over the flat row-major `xs` (`d` columns, each value as `sc` scales
-    /// it) into `out`, one output column at a time (a tight loop over the samples each;
-    /// every value as [`Plan::row`] forms it).
+    /// it) into `out`, one output column at a time: a tight strided loop over the samples
+    /// each, with the column's divisor tested once (every value as [`Plan::row`] forms it).
     #[inline(always)]
     fn columns_into(&self, xs: &[f64], d: usize, sc: impl Fn(f64) -> f64 + Copy, out: &mut [f64]) {
         let width = self.columns.len();
@@ -369,32 +377,33 @@ impl Plan {
             Vec::new()
         };
         for (j, (col, &div)) in self.columns.iter().zip(&self.divide).enumerate() {
+            let column = out[j..].iter_mut().step_by(width);
             match col {
                 Column::Value(c) => {
-                    for (o, r) in out.chunks_exact_mut(width).zip(xs.chunks_exact(d)) {
-                        o[j] = divided(sc(r[*c]), div);
-                    }
+                    let values = xs[*c..].iter().step_by(d);
+                    each_divided(column, values.map(|&v| sc(v)), div);
                 }
                 Column::Change(c) => {
-                    let mut before = None;
-                    for (o, r) in out.chunks_exact_mut(width).zip(xs.chunks_exact(d)) {
-                        let v = sc(r[*c]);
-                        o[j] = divided(change(v, before), div);
-                        before = Some(v);
-                    }
+                    let mut values = xs[*c..].iter().step_by(d).map(|&v| sc(v));
+                    let Some(first) = values.next() else { continue };
+                    let mut before = first;
+                    let changes = std::iter::once(change(first, None)).chain(values.map(|v| {
+                        let dv = change(v, Some(before));
+                        before = v;
+                        dv
+                    }));
+                    each_divided(column, changes, div);
                 }
                 Column::Held(g, factor) => {
-                    let samples = out.chunks_exact_mut(width).zip(xs.chunks_exact(d));
-                    for ((o, r), &b) in samples.zip(&onsets) {
-                        let v = match b {
-                            AT_REST => 0.0,
-                            b => {
-                                let at = &xs[b * d..(b + 1) * d];
-                                carried(g.clone().map(|c| (sc(r[c]), sc(at[c]))), *factor)
-                            }
-                        };
-                        o[j] = divided(v, div);
-                    }
+                    let rows = xs.chunks_exact(d).zip(&onsets);
+                    let held = rows.map(|(r, &b)| match b {
+                        AT_REST => 0.0,
+                        b => {
+                            let at = &xs[b * d..(b + 1) * d];
+                            carried(g.clone().map(|c| (sc(r[c]), sc(at[c]))), *factor)
+                        }
+                    });
+                    each_divided(column, held, div);
                 }
             }
         }
@@ -402,14 +411,13 @@ impl Plan {
 
     /// Per sample of the flat row-major `xs` (`d` columns, scaled by `sc`) the sample where
     /// the hold it is in began ([`AT_REST`] where no level channel is away from rest).
-    fn onsets(&self, xs: &[f64], d: usize, sc: impl Fn(f64) -> f64) -> Vec<usize> {
-        let mut cur = vec![0.0; d];
+    fn onsets(&self, xs: &[f64], d: usize, sc: impl Fn(f64) -> f64 + Copy) -> Vec<usize> {
         let mut start = AT_REST;
         xs.chunks_exact(d)
             .enumerate()
             .map(|(k, r)| {
-                cur.iter_mut().zip(r).for_each(|(c, &v)| *c = sc(v));
-                start = match (self.away(&cur), start) {
+                let away = self.rests.iter().any(|rest| rest.away_scaled(r, sc));
+                start = match (away, start) {
                     (false, _) => AT_REST,
                     (true, AT_REST) => k,
                     (true, b) => b,
@@ -417,6 +425,20 @@ impl Plan {
                 start
             })
             .collect()
+    }
+}
+
+/// `out = divided(v, div)` for each pair, the divisor tested once.
+#[inline(always)]
+fn each_divided<'a>(
+    out: impl Iterator<Item = &'a mut f64>,
+    values: impl Iterator<Item = f64>,
+    div: f64,
+) {
+    if div == 1.0 {
+        out.zip(values).for_each(|(o, v)| *o = v);
+    } else {
+        out.zip(values).for_each(|(o, v)| *o = v / div);
     }
 }
 

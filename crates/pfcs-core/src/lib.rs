@@ -59,6 +59,7 @@ mod assign;
 mod buffer;
 mod cancel;
 mod check;
+mod columns;
 mod correlate;
 mod error;
 mod features;

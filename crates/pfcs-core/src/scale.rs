@@ -131,13 +131,25 @@ impl Scaler {
 
 /// The largest `|value|` of the arrays' finite values (0 if none).
 pub(crate) fn largest_abs<'a>(arrays: impl IntoIterator<Item = ArrayView2<'a, f64>>) -> f64 {
-    // branch-free, so that it vectorises over contiguous memory (the maximum is exact in
-    // any order)
+    // branch-free and in 8 independent lanes, so that it vectorises over contiguous memory
+    // (the maximum is exact in any order)
     let finite_abs = |v: f64| if v.is_finite() { v.abs() } else { 0.0 };
+    let of_slice = |m: f64, xs: &[f64]| {
+        let mut lanes = [m; 8];
+        let chunks = xs.chunks_exact(8);
+        let rest = chunks.remainder();
+        for c in chunks {
+            for (l, &v) in lanes.iter_mut().zip(c) {
+                *l = l.max(finite_abs(v));
+            }
+        }
+        let m = rest.iter().fold(m, |m, &v| m.max(finite_abs(v)));
+        lanes.iter().fold(m, |a, &b| a.max(b))
+    };
     arrays
         .into_iter()
         .fold(0.0f64, |m, a| match a.as_slice_memory_order() {
-            Some(xs) => xs.iter().fold(m, |m, &v| m.max(finite_abs(v))),
+            Some(xs) => of_slice(m, xs),
             None => a.iter().fold(m, |m, &v| m.max(finite_abs(v))),
         })
 }
@@ -149,7 +161,12 @@ pub(crate) fn scaled(a: ArrayView2<f64>, k: i32) -> Array2<f64> {
     let f = Scaler::new(k);
     let mut out = a.as_standard_layout().into_owned();
     if k != 0 {
-        out.mapv_inplace(|v| f.apply(v));
+        let values = out.as_slice_mut().expect("standard layout");
+        match f.factor() {
+            // a plain product where it is one (a loop the compiler vectorises)
+            Some(m) => values.iter_mut().for_each(|v| *v *= m),
+            None => values.iter_mut().for_each(|v| *v = f.apply(*v)),
+        }
     }
     out
 }
@@ -191,5 +208,26 @@ mod tests {
         assert_eq!(paper_shift(ldexp(1.0, 128)), -128);
         assert_eq!(paper_shift(ldexp(1.5, -1000)), 1000);
         assert_eq!(paper_shift(0.0), 0);
+    }
+
+    #[test]
+    fn the_largest_value_is_found_in_any_lane_and_any_layout() {
+        // the largest finite |value| at every position of arrays of 0..40 values, beside
+        // NaN and infinities (which are skipped), contiguous and transposed
+        for n in 0..40usize {
+            for at in 0..n {
+                let mut v: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+                v[at] = -3.5;
+                if n > 2 {
+                    v[(at + 1) % n] = f64::NAN;
+                    v[(at + 2) % n] = f64::NEG_INFINITY;
+                }
+                let a = Array2::from_shape_vec((1, n), v).expect("one row");
+                assert_eq!(largest_abs([a.view()]), 3.5, "n = {n}, at = {at}");
+                assert_eq!(largest_abs([a.t()]), 3.5, "transposed, n = {n}, at = {at}");
+                assert_eq!(largest_abs([a.view(), a.view()]), 3.5);
+            }
+        }
+        assert_eq!(largest_abs([Array2::<f64>::zeros((0, 3)).view()]), 0.0);
     }
 }

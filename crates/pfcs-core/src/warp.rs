@@ -37,6 +37,7 @@ use ndarray::{Array2, ArrayView2};
 
 use crate::cancel::Cancel;
 use crate::check::check_subtask_values;
+use crate::columns::fold_columns;
 use crate::error::{Error, Input, Result};
 use crate::scale::{ldexp_exact, Scaler};
 
@@ -164,44 +165,15 @@ pub(crate) fn block_mean_scaled(x: ArrayView2<f64>, s: usize, f: Scaler) -> Arra
     let x = x.as_standard_layout();
     let xs = x.as_slice().expect("standard layout");
     let mut out = vec![0.0; rows * d];
-    // each block's column sums in row order, then divided by its rows: with the width a
-    // constant (the usual few channels) the sums stay in registers
-    match d {
-        1 => block_sums::<1>(xs, s, f, &mut out),
-        2 => block_sums::<2>(xs, s, f, &mut out),
-        3 => block_sums::<3>(xs, s, f, &mut out),
-        4 => block_sums::<4>(xs, s, f, &mut out),
-        5 => block_sums::<5>(xs, s, f, &mut out),
-        6 => block_sums::<6>(xs, s, f, &mut out),
-        7 => block_sums::<7>(xs, s, f, &mut out),
-        8 => block_sums::<8>(xs, s, f, &mut out),
-        _ => {
-            for (o, block) in out.chunks_exact_mut(d).zip(xs.chunks(s.saturating_mul(d))) {
-                for r in block.chunks_exact(d) {
-                    o.iter_mut().zip(r).for_each(|(o, &v)| *o += f.apply(v));
-                }
-            }
-        }
+    // each block's column sums in row order, then divided by its rows
+    for (o, block) in out.chunks_exact_mut(d).zip(xs.chunks(s.saturating_mul(d))) {
+        fold_columns(block, o, |_, a, v| a + f.apply(v));
     }
     for (o, block) in out.chunks_exact_mut(d).zip(xs.chunks(s.saturating_mul(d))) {
         let n = (block.len() / d) as f64;
         o.iter_mut().for_each(|o| *o /= n);
     }
     Array2::from_shape_vec((rows, d), out).expect("rows x d means")
-}
-
-/// The column sums of each block of `s` rows of the row-major `xs` (`D` columns, each value
-/// times `f`) into `out`, in row order (the same sums as a loop over rows).
-fn block_sums<const D: usize>(xs: &[f64], s: usize, f: Scaler, out: &mut [f64]) {
-    for (o, block) in out.chunks_exact_mut(D).zip(xs.chunks(s.saturating_mul(D))) {
-        let mut acc = [0.0; D];
-        for r in block.chunks_exact(D) {
-            for c in 0..D {
-                acc[c] += f.apply(r[c]);
-            }
-        }
-        o.copy_from_slice(&acc);
-    }
 }
 
 impl Warper {
