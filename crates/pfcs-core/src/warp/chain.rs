@@ -4,6 +4,9 @@
 
 use ndarray::ArrayView2;
 
+mod lanes;
+use lanes::Lanes;
+
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 
@@ -640,6 +643,15 @@ impl Chain {
 
     #[inline(always)]
     pub(super) fn forward_portable(&self, xs: &[f64], d: usize) -> (Vec<f64>, Vec<usize>) {
+        match Lanes::of(self) {
+            Some(lanes) => self.forward_lanes(&lanes, xs, d),
+            None => self.forward_rows(xs, d),
+        }
+    }
+
+    /// [`Chain::forward`] in the row layout (each row's frames contiguous).
+    #[inline(always)]
+    fn forward_rows(&self, xs: &[f64], d: usize) -> (Vec<f64>, Vec<usize>) {
         let (t, states) = (xs.len() / d, self.states);
         let lens = &self.frames.lens;
         let cells = self.rows.last().map_or(0, |r| r.offset + lens[r.template]);
@@ -1110,5 +1122,53 @@ mod tests {
         let a = Chain::of(Occurrence::Once, &views, &classes, 3);
         let b = Chain::of(Occurrence::Once, &views, &classes, 3).advancing(2);
         assert_eq!(a.run(x.view()), b.run(x.view()));
+    }
+
+    #[test]
+    fn lanes_give_the_row_layout_s_end_costs_and_rows_bit_for_bit() {
+        let mk = |n: usize, d: usize, seed: u64| {
+            let v = noise(d * n, seed);
+            Array2::from_shape_fn((n, d), |(m, c)| v[d * m + c] + 0.01 * m as f64)
+        };
+        let mut compared = 0;
+        for (case, &(c, per_class, d)) in [(3, 1, 2), (4, 2, 1), (5, 1, 4), (3, 3, 3)]
+            .iter()
+            .enumerate()
+        {
+            let seed = 10 * case as u64;
+            let x = mk(90, d, seed);
+            let ys: Vec<Array2<f64>> = (0..c * per_class)
+                .map(|j| mk(3 + (j * 7 + case) % 23, d, seed + 1 + j as u64))
+                .collect();
+            let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
+            let classes: Vec<usize> = (0..ys.len()).map(|j| j % c).collect();
+            let longest = ys.iter().map(|y| y.nrows()).max().unwrap();
+            let xs = x.as_slice().unwrap();
+            for occurrence in [Occurrence::Once, Occurrence::Subset] {
+                for advance in [usize::MAX, longest - 1, longest + 5] {
+                    let chain = Chain::of(occurrence, &views, &classes, c).advancing(advance);
+                    assert!(Lanes::of(&chain).is_some(), "case {case}: the lanes apply");
+                    let (ec, er) = chain.forward_portable(xs, d);
+                    let (rc, rr) = chain.forward_rows(xs, d);
+                    assert_eq!(
+                        bits(&ec),
+                        bits(&rc),
+                        "case {case} {occurrence:?} J={advance}"
+                    );
+                    assert_eq!(er, rr, "case {case} {occurrence:?} J={advance}");
+                    assert!(ec.iter().filter(|v| v.is_finite()).count() > 100);
+                    compared += 1;
+                }
+                // an advance that does not reach every frame keeps the row layout
+                let short = Chain::of(occurrence, &views, &classes, c).advancing(longest - 2);
+                assert!(Lanes::of(&short).is_none());
+            }
+        }
+        assert_eq!(compared, 24);
+        // chains with one row per template (a known order, the repeat chain) keep the rows
+        let ys = [mk(8, 2, 1), mk(9, 2, 2)];
+        let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
+        let chain = Chain::of(Occurrence::Repeat, &views, &[0, 1], 2).advancing(usize::MAX);
+        assert!(Lanes::of(&chain).is_none());
     }
 }
