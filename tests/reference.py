@@ -402,26 +402,26 @@ def ref_align_cost(x: np.ndarray, y: np.ndarray, max_advance: float = 2) -> floa
     return float(D[T - 1, t - 1])
 
 
-def _ref_align_table(X, templates) -> dict:
+def _ref_align_table(X, templates, max_advance: float = 2) -> dict:
     """Every segment's cost: ``(a, b, j)`` -> :func:`ref_align_cost` of template j on X[a:b]."""
     T = len(X)
     return {
-        (a, b, j): ref_align_cost(X[a:b], as_2d(y))
+        (a, b, j): ref_align_cost(X[a:b], as_2d(y), max_advance)
         for a in range(T)
         for b in range(a + 1, T + 1)
         for j, y in enumerate(templates)
     }
 
 
-def ref_warp_cost(X, templates, classes, occurrence: str = "once") -> float:
+def ref_warp_cost(X, templates, classes, occurrence: str = "once", max_advance: float = 2) -> float:
     """The least total cost of a chain of whole templates covering ``X`` (each class exactly
     once for ``"once"``, at most once for ``"subset"``, any number of times for
     ``"repeat"``): a dynamic programme over (end sample, classes used) with every segment's
-    cost from :func:`ref_align_cost`."""
+    cost from :func:`ref_align_cost` (with ``max_advance``)."""
     X = as_2d(X)
     T = len(X)
     n_classes = max(classes) + 1
-    align = _ref_align_table(X, templates)
+    align = _ref_align_table(X, templates, max_advance)
     if occurrence == "subset":
         best = _ref_subsets(T, align, classes)
         return min((c for (end, used), c in best.items() if end == T and used), default=math.inf)

@@ -49,10 +49,12 @@ def test_segment_errors_are_messages_not_tracebacks(files, capsys):
     assert cli.main(["segment", str(files / "demo.txt"), "-s", f"a={files / 'flat.txt'}", "--metric", "cos"]) == 2
     err = capsys.readouterr().err
     assert "'a'" in err and "300 samples" in err
-    np.savetxt(files / "flat.txt", np.zeros((300, 2)))  # warp: a demo at most twice as fast as a sub-task
+    # warp, by default any faster than a sub-task, needs a block (7 samples here) for the
+    # first and one for the last frame of each
     np.savetxt(files / "long.txt", np.zeros((500, 2)))
-    assert cli.main(["segment", str(files / "demo.txt"), "-s", f"a={files / 'flat.txt'}"]) == 0
-    assert cli.main(["segment", str(files / "demo.txt"), "-s", f"a={files / 'long.txt'}"]) == 2
+    np.savetxt(files / "tiny.txt", np.zeros((7, 2)))
+    assert cli.main(["segment", str(files / "demo.txt"), "-s", f"a={files / 'long.txt'}"]) == 0
+    assert cli.main(["segment", str(files / "tiny.txt"), "-s", f"a={files / 'long.txt'}"]) == 2
     assert "too short" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         cli.main(["segment", str(files / "demo.txt"), "-s", "no-equals-sign"])
@@ -199,9 +201,10 @@ def test_segment_fetch_h5_defaults_to_position_and_gripper_log(shared_dir, tmp_p
     assert "channels position,gripper_log (the default" in text and "metric warp, mode subset" in text
     truth = ts.ground_truth[task].labels(ts.classes)
     report = evaluate.accuracy(np.array(json.loads(out.read_text())["labels"]), truth, ts.classes)
-    # 'subset' leaves out the napkin here: its representative (1730996415, 800 idle samples)
-    # is more than twice as long as the napkin's segment, so it fits nowhere (docs/beyond.md)
-    assert report.overall > 0.75 and report.per_class["napkin"] == 0.0
+    # the napkin's representative (1730996415, 800 idle samples) is more than twice as long
+    # as the napkin's segment: the classic step pattern (max_advance 2) fits it nowhere and
+    # 'subset' left the napkin out (79.4%); the default's unbounded advances fit it (97.4%)
+    assert report.overall > 0.95 and report.per_class["napkin"] > 0.85
     assert cli.main(argv + ["--mode", "once"]) == 0  # every sub-task exactly once
     once = evaluate.accuracy(np.array(json.loads(out.read_text())["labels"]), truth, ts.classes)
     assert once.overall > 0.95  # the paper's best on these representatives: 91.80

@@ -35,14 +35,18 @@ def test_handwriting_recorded_elsewhere_with_an_unused_template():
     """LASA words (speed changes, connecting strokes), templates as drawn elsewhere on the
     page plus one shape the word lacks: the default (changes, each shape at most once)
     against positions and against forcing every template in."""
-    default, raw, once = [], [], []
+    default, raw, once, once2 = [], [], [], []
     for w, templates in _words_with_an_unused_template(2, 12):
         default.append(_score(w, pfcs.segment(w.demo, templates)))
         raw.append(_score(w, pfcs.segment(w.demo, templates, features="raw")))
         once.append(_score(w, pfcs.segment(w.demo, templates, mode="once")))
-    assert np.mean(default) > 0.9  # 0.93 over 40 words (research/generalisation.py)
+        once2.append(_score(w, pfcs.segment(w.demo, templates, mode="once", max_advance=2)))
+    assert np.mean(default) > 0.94  # 0.944 over 40 words (research/generalisation.py)
     assert np.mean(default) > np.mean(raw) + 0.3  # positions of templates drawn elsewhere
-    assert np.mean(default) > np.mean(once) + 0.05  # the unused shape forced into the word
+    # the unused shape forced into the word: with the classic step pattern it takes samples
+    # of the word; with the default's unbounded advances it is run through in a few blocks
+    assert np.mean(default) > np.mean(once2) + 0.05
+    assert np.mean(default) >= np.mean(once) - 0.01
 
 
 @pytest.mark.requires_shared
@@ -61,16 +65,18 @@ def test_the_order_does_not_flip_with_the_stride(shared_dir):
     # these strides swapped two sub-tasks (35-58%) before the order was voted on
     for s in (4, 21, 31, 34, 39):
         assert abs(acc(pfcs.segment(demo, subs, stride=s)) - auto) < 0.03, s
-    # the optimum at one stride alone still swaps them at 31, 34 and 39 (at 4 and 21 no
-    # longer, since the distance held joined the features): the vote keeps the order
-    assert acc(pfcs.segment(demo, subs, stride=31, order="exact")) < 0.6
+    # with the classic step pattern the optimum at one stride alone still swaps them at 31,
+    # 34 and 39 (at 4 and 21 no longer, since the distance held joined the features): the
+    # vote keeps the order (with the default's unbounded advances it gives 98.7 there)
+    assert acc(pfcs.segment(demo, subs, stride=31, order="exact", max_advance=2)) < 0.6
 
 
 @pytest.mark.requires_shared
 def test_the_answer_does_not_move_with_the_stride(shared_dir):
     """Every stride 2..40 on a recording not chosen on (labels from the gripper): the same
     chain and boundaries within one automatic block, so within 2 points. A single warp in
-    the same order at stride 29 moves a boundary (94.8% vs 98.1%; before the distance held
+    the same order at stride 29 with the classic step pattern moves a boundary (94.8% vs
+    98.1%; with unbounded advances 97.1% vs 98.3%; before the distance held
     joined the features, stride 28 on 1730997735 gave 93.6% vs 98.5%): the default keeps
     the automatic resolution's chain and only refines below it."""
     from pfcs import evaluate, io
@@ -87,7 +93,7 @@ def test_the_answer_does_not_move_with_the_stride(shared_dir):
     auto, order = acc(base), [g.name for g in base.segments]
     s0 = min(y.n_samples for ys in subs.values() for y in ys) // 64  # the automatic stride
     assert auto > 0.97
-    assert acc(pfcs.segment(demo, subs, stride=29, order=order)) < auto - 0.03
+    assert acc(pfcs.segment(demo, subs, stride=29, order=order, max_advance=2)) < auto - 0.03
     for s in range(2, 41):
         seg = pfcs.segment(demo, subs, stride=s)
         assert [g.name for g in seg.segments] == order, s

@@ -47,7 +47,9 @@ def _run(X, templates, classes, occurrence, stride=1):
     # The engine on the values as given (the reference compares them so); the default
     # features are tested in tests/test_features.py.
     # order="exact": the optimal chain at this stride (not the majority of three resolutions).
-    return pfcs.segment(X, subs, metric="warp", mode=occurrence, stride=stride, features="raw", order="exact")
+    # max_advance=2: the reference's step pattern (tests/test_warp_modes.py checks the default's).
+    return pfcs.segment(X, subs, metric="warp", mode=occurrence, stride=stride, features="raw", order="exact",
+                        max_advance=2)
 
 
 def _chain_cost(X, seg, templates, classes):
@@ -124,10 +126,17 @@ def test_time_warped_subtasks_are_found_where_the_paper_fails():
     X = np.concatenate(demo_parts)
     truth = np.repeat([0, 1, 2], [len(p) for p in demo_parts])
     subs = {"a": parts[0], "b": parts[1], "c": parts[2]}
-    w = pfcs.segment(X, subs)
-    assert np.mean(w.labels == truth) > 0.98
+    classic = pfcs.segment(X, subs, max_advance=2)
+    assert np.mean(classic.labels == truth) > 0.98
     paper = pfcs.segment(X, subs, metric="sse", mode="gaps")
-    assert np.mean(paper.labels == truth) < np.mean(w.labels == truth)
+    assert np.mean(paper.labels == truth) < np.mean(classic.labels == truth)
+    # The default lets a template run through at any speed: on changes (velocities), which a
+    # slowed-down stretch makes smaller, the sped-up second template then takes 46 samples
+    # of the slowed first one (0.898; the values as given: 1.0). Noted in docs/beyond.md.
+    w = pfcs.segment(X, subs)
+    assert [g.name for g in w.segments] == ["a", "b", "c"]
+    assert np.mean(paper.labels == truth) < np.mean(w.labels == truth) > 0.85
+    assert np.mean(pfcs.segment(X, subs, features="raw").labels == truth) > 0.98
 
 
 def test_several_demonstrations_per_subtask_and_repeat():

@@ -24,10 +24,11 @@ from test_warp import cases
 SETTINGS = settings(max_examples=50, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-def _engine(X, templates, classes, occurrence, order=None, exact_classes=None, stride=1):
-    """The engine's segments as (class, template, start, stop, cost, confidence) rows."""
+def _engine(X, templates, classes, occurrence, order=None, exact_classes=None, stride=1, max_advance=2):
+    """The engine's segments as (class, template, start, stop, cost, confidence) rows, with
+    the classic step pattern unless ``max_advance`` is given (None: the automatic one)."""
     return _pfcs.warp(np.asarray(X, float), [np.asarray(y, float) for y in templates], list(classes), None,
-                      occurrence, stride, order, exact_classes)
+                      occurrence, stride, order, exact_classes, max_advance=max_advance)
 
 
 def _check_chain(rows, X, templates, classes, want, step):
@@ -59,6 +60,28 @@ def test_subset_chain_is_optimal_and_uses_each_class_at_most_once(case):
     # Never worse than "once" (a subset may be all classes), and "once" may be infeasible.
     once = ref_warp_cost(X, templates, classes, "once")
     assert want <= once + 1e-12
+
+
+@SETTINGS
+@given(cases(), st.sampled_from(["once", "subset"]))
+def test_the_automatic_advance_is_the_optimal_chain_at_any_speed(case, occurrence):
+    """The default (no max_advance): the exact 2^C chain with unbounded advances (the
+    side-by-side layout of crates/pfcs-core/src/warp/chain/lanes.rs), against the
+    reference's chain of alignments at any speed."""
+    X, templates, classes, step = case
+    want = ref_warp_cost(X, templates, classes, occurrence, max_advance=math.inf)
+    if math.isinf(want):
+        with pytest.raises(ValueError, match="too short"):
+            _engine(X, templates, classes, occurrence, max_advance=None)
+        return
+    rows = _engine(X, templates, classes, occurrence, max_advance=None)
+    tol = 1e-9 * max(want, step**2) + 1e-12
+    assert abs(sum(r[4] for r in rows) - want) <= tol
+    again = sum(min(ref_align_cost(X[a:b], y, math.inf) for y, c in zip(templates, classes) if c == cls)
+                for cls, _, a, b, _, _ in rows)
+    assert abs(again - want) <= tol
+    assert len({r[0] for r in rows}) == len(rows)
+    assert want <= ref_warp_cost(X, templates, classes, occurrence) + tol  # more moves, never dearer
 
 
 @st.composite
@@ -316,8 +339,8 @@ def test_max_advance_segment_costs_are_the_references_alignments(seed, advance):
 def test_max_advance_finds_sub_tasks_whose_templates_idle_longer():
     """Templates that idle 60 samples before their 30-sample motion, performed with 10: each
     occurrence is under half its template's length, which the classic step pattern (the
-    demonstration at most twice as fast) cannot shrink; max_advance=3 or more, and math.inf,
-    find every sub-task; None is 2."""
+    demonstration at most twice as fast) cannot shrink; max_advance=3 or more, math.inf and
+    the default (None: unbounded here, where the chain is exact) find every sub-task."""
     t = np.linspace(0, 1, 30)[:, None]
     moves = {"right": np.c_[t, 0 * t], "up": np.c_[0 * t, t], "back": np.c_[-t, -t]}
     subs = {n: np.r_[np.zeros((60, 2)), m] for n, m in moves.items()}
@@ -327,17 +350,19 @@ def test_max_advance_finds_sub_tasks_whose_templates_idle_longer():
         at = at + m[-1]
     demo = np.concatenate(parts)
     truth = np.repeat([0, 1, 2], 40)
-    assert [s.name for s in pfcs.segment(demo, subs).segments] == ["up", "back"]  # "right" left out
-    for advance in (4, 7, math.inf):
+    classic = pfcs.segment(demo, subs, max_advance=2)
+    assert [s.name for s in classic.segments] == ["up", "back"]  # "right" left out
+    for advance in (4, 7, math.inf, None):
         seg = pfcs.segment(demo, subs, max_advance=advance)
         assert [s.name for s in seg.segments] == ["right", "up", "back"], advance
         assert np.mean(seg.labels == truth) >= 0.95, advance
         np.testing.assert_array_equal(pfcs.labels(demo, subs, max_advance=advance), seg.labels)
     with pytest.raises(ValueError, match="too short"):
-        pfcs.segment(demo, subs, mode="once", order="exact")
-    slow = np.r_[subs["right"], subs["up"] + subs["right"][-1]]
-    np.testing.assert_array_equal(pfcs.segment(slow, subs, max_advance=None).labels, pfcs.segment(slow, subs).labels)
-    np.testing.assert_array_equal(pfcs.segment(slow, subs, max_advance=2).labels, pfcs.segment(slow, subs).labels)
+        pfcs.segment(demo, subs, mode="once", order="exact", max_advance=2)
+    # the default is unbounded advances where the chain is exact (a given order too)
+    for kw in ({}, {"order": ["right", "up", "back"]}, {"mode": "once"}):
+        np.testing.assert_array_equal(pfcs.segment(demo, subs, **kw).labels,
+                                      pfcs.segment(demo, subs, max_advance=math.inf, **kw).labels)
 
 
 @pytest.mark.parametrize("bad", [0, -1, 2.5, True, "inf", float("nan")])

@@ -352,11 +352,13 @@ def segment(
     max_advance : int or math.inf, optional
         ``"warp"`` only: the most template frames one demonstration block may advance, so
         the demonstration may be at most that many times as fast as a template (and any
-        slower). None: 2, the classic step pattern. ``math.inf``: any speed (a template may
-        skip any of its frames), which helps where one demonstration per sub-task is
-        longer than its occurrence (e.g. long idle stretches): on the table-setting task
-        with one demonstration per class 93.6% against 85.2% (mean of four recordings),
-        at about 1.6 times the time (docs/beyond.md).
+        slower). None (automatic): any speed (a template may skip any of its frames)
+        where the chain is solved exactly (a given order, ``"repeat"``, or up to 12
+        sub-tasks), 2 where more than 12 are searched by the relaxation, which settles far
+        later with unbounded advances. Unbounded advances fit a template recorded slower
+        than its occurrence (e.g. long idle stretches): on the table-setting task with one
+        demonstration per class 93.6% against 85.2% with 2 (mean of four recordings), at
+        about 1.1 times the time (docs/beyond.md). ``2``: the classic step pattern.
 
     Returns
     -------
@@ -481,8 +483,8 @@ def _order_indices(order, names: tuple[str, ...], mode: str) -> list[int]:
 
 
 def _max_advance(value: Any) -> Optional[int]:
-    """``max_advance`` as the core takes it: None (the default, 2), a positive integer, or
-    the largest integer for ``math.inf``."""
+    """``max_advance`` as the core takes it: None (the default: the core chooses), a positive
+    integer, or the largest integer for ``math.inf``."""
     if value is None:
         return None
     if isinstance(value, float) and value == math.inf:

@@ -116,9 +116,22 @@ pub struct Warper {
     /// a template advances `0..=max_advance` frames per block, so the demonstration may be
     /// at most `max_advance` times as fast as a template, and arbitrarily slower). The
     /// default, [`DEFAULT_MAX_ADVANCE`] (2), is the classic pattern; `usize::MAX` lets a
-    /// block skip any number of frames (a running minimum). Values below 1 are taken as 1.
+    /// block skip any number of frames (a running minimum); [`AUTO_ADVANCE`] chooses by the
+    /// search (see [`Warper::advance`]; the default of [`crate::WarpSegmenter`]).
     pub max_advance: usize,
 }
+
+/// [`Warper::max_advance`] chosen by the search ([`Warper::advance`]): any number of frames
+/// where the chain is solved exactly (a known order, `repeat`, or at most
+/// [`MAX_ONCE_CLASSES`] classes), [`DEFAULT_MAX_ADVANCE`] where the relaxation searches.
+///
+/// Why unbounded: a template recorded slower than its occurrence (idling, or simply
+/// slower) cannot be fitted by a template that may advance at most 2 frames per block; one
+/// demonstration per class on the table-setting task went 85.2 -> 93.6% with it (no
+/// constant to choose). Why not in the relaxation: its subgradient search settles far
+/// later with unbounded advances (24 sub-tasks: 53-83x the paper's COS gaps and 0.968-0.987
+/// of samples right, against 2.0x and 0.992-0.996 with 2).
+pub const AUTO_ADVANCE: usize = 0;
 
 impl Default for Warper {
     fn default() -> Self {
@@ -177,6 +190,20 @@ pub(crate) fn block_mean_scaled(x: ArrayView2<f64>, s: usize, f: Scaler) -> Arra
 }
 
 impl Warper {
+    /// The advance the search for `n_classes` classes runs with: [`Warper::max_advance`],
+    /// or where that is [`AUTO_ADVANCE`], unbounded unless the relaxation searches.
+    pub fn advance(&self, n_classes: usize) -> usize {
+        if self.max_advance != AUTO_ADVANCE {
+            return self.max_advance;
+        }
+        let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
+        if self.order.is_none() && self.occurrence != Occurrence::Repeat && !exact {
+            DEFAULT_MAX_ADVANCE
+        } else {
+            usize::MAX
+        }
+    }
+
     /// The bytes [`Warper::segment`] allocates for a demonstration of `dims` (`T x d`),
     /// from the shapes alone, before anything is read. With `n = ⌈T/s⌉` samples and
     /// `F = Σ⌈t_i/s⌉` template frames after the stride `s`, `S` chain states and `R` cells
@@ -347,7 +374,7 @@ impl Warper {
         let yv: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
         let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
         let cancel = &self.cancel;
-        let advance = self.max_advance;
+        let advance = self.advance(n_classes);
         let found = match (&self.order, self.occurrence) {
             (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
                 .polling(cancel)
@@ -372,7 +399,7 @@ impl Warper {
             ),
         };
         cancel.check()?;
-        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, self.max_advance))?;
+        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, advance))?;
         let t = demo.nrows();
         let segs: Vec<WarpSegment> = found
             .into_iter()
@@ -437,8 +464,8 @@ pub(crate) fn no_alignment(t: usize, s: usize, advance: usize) -> Error {
             "at most {a} times as fast as a sub-task (max_advance {a}), so it needs at least \
              1/{a} of each sub-task's length"
         ),
-        _ => "any faster than a sub-task, but it needs at least one block (stride samples) \
-              per sub-task"
+        _ => "any faster than a sub-task, but it needs a block (stride samples) for the \
+              first and one for the last frame of each sub-task of more than one"
             .to_string(),
     };
     Error::ShapeMismatch(format!(
@@ -1002,6 +1029,70 @@ mod tests {
                 assert!(total(&segs) < 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn the_automatic_advance_is_unbounded_unless_the_relaxation_searches() {
+        let auto = |occurrence, order: Option<Vec<usize>>, exact_classes| Warper {
+            occurrence,
+            order,
+            exact_classes,
+            max_advance: AUTO_ADVANCE,
+            ..Warper::default()
+        };
+        let any = usize::MAX;
+        for occurrence in [Occurrence::Once, Occurrence::Subset] {
+            assert_eq!(auto(occurrence, None, MAX_ONCE_CLASSES).advance(12), any);
+            assert_eq!(
+                auto(occurrence, None, MAX_ONCE_CLASSES).advance(13),
+                DEFAULT_MAX_ADVANCE
+            );
+            assert_eq!(auto(occurrence, None, 3).advance(4), DEFAULT_MAX_ADVANCE);
+            assert_eq!(
+                auto(occurrence, Some((0..30).collect()), MAX_ONCE_CLASSES).advance(30),
+                any
+            );
+        }
+        assert_eq!(
+            auto(Occurrence::Repeat, None, MAX_ONCE_CLASSES).advance(30),
+            any
+        );
+        // a value set is used as it is
+        let set = Warper {
+            max_advance: 5,
+            ..auto(Occurrence::Subset, None, MAX_ONCE_CLASSES)
+        };
+        assert_eq!((set.advance(3), set.advance(30)), (5, 5));
+        assert_eq!(Warper::default().advance(3), DEFAULT_MAX_ADVANCE);
+        // the default method chooses: the same segments as unbounded advances asked for
+        let x = concat(&[&ramp(0.0, 1.0, 40), &ramp(1.0, -1.0, 30)]);
+        let ys = [ramp(0.0, 1.0, 120), ramp(1.0, -1.0, 90)];
+        let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+        let seg = |max_advance| {
+            let mut s = crate::WarpSegmenter::default();
+            s.warper.max_advance = max_advance;
+            s.segment(x.view(), &views, &[0, 1])
+        };
+        let automatic = seg(AUTO_ADVANCE).expect("the default fits");
+        assert_eq!(automatic, seg(any).expect("unbounded fits"));
+        assert_eq!(
+            crate::WarpSegmenter::default().warper.max_advance,
+            AUTO_ADVANCE
+        );
+        // templates three times as long as their occurrences: found, and where the
+        // classic pattern (at most twice as fast) cannot fit them, elsewhere
+        let found: Vec<_> = automatic
+            .iter()
+            .map(|s| (s.class, s.start, s.stop))
+            .collect();
+        assert_eq!(found.len(), 2, "{found:?}");
+        assert_eq!(
+            (found[0].0, found[1].0, found[1].2),
+            (0, 1, 70),
+            "{found:?}"
+        );
+        assert!(found[0].2.abs_diff(40) <= 3, "{found:?}");
+        assert_ne!(seg(DEFAULT_MAX_ADVANCE).ok(), Some(automatic));
     }
 
     #[test]

@@ -27,7 +27,7 @@ use crate::features::{invariant_scaled, max_columns, Features};
 use crate::scale::{largest_abs, Scaler};
 use crate::warp::{
     auto_stride, best_single, block_mean_scaled, check, prefix_costs, scale_costs, Occurrence,
-    WarpSegment, Warper, MAX_ONCE_CLASSES,
+    WarpSegment, Warper, AUTO_ADVANCE, MAX_ONCE_CLASSES,
 };
 
 /// Multiples of the automatic stride whose majority decides the order (chosen on the
@@ -56,6 +56,7 @@ impl Default for WarpSegmenter {
         WarpSegmenter {
             warper: Warper {
                 occurrence: Occurrence::Subset,
+                max_advance: AUTO_ADVANCE,
                 ..Warper::default()
             },
             vote: true,
@@ -246,6 +247,8 @@ impl WarpSegmenter {
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let mut warper = self.warper.clone();
+        // one advance for every pass (the vote's, the chain's, the refinement's)
+        warper.max_advance = warper.advance(n_classes);
         let voted = self.votes(n_classes) && !ys.is_empty();
         if !voted {
             let (segs, k_chain) = warper.chain(x, &ys, classes)?;

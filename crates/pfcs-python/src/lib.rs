@@ -367,7 +367,8 @@ type WarpRow = (usize, usize, usize, usize, f64, f64);
 /// majority of three resolutions) make it pfcs's default method (`WarpSegmenter`);
 /// `costs=False` returns the costs as computed (the data scaled to [1, 2)), for the labels
 /// alone: nothing can then be out of float64's range; `max_advance`: the most template
-/// frames one block may advance (`Warper::max_advance`, default 2).
+/// frames one block may advance (`Warper::max_advance`; by default `AUTO_ADVANCE`: any
+/// number where the chain is solved exactly, 2 where the relaxation searches).
 #[pyfunction]
 #[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false, memory_limit=None, costs=true, max_advance=None))]
 #[allow(clippy::too_many_arguments)]
@@ -397,7 +398,7 @@ fn warp<'py>(
         runner_up,
         memory_limit,
         cancel: Cancel::never(),
-        max_advance: max_advance.unwrap_or(pfcs_core::DEFAULT_MAX_ADVANCE),
+        max_advance: max_advance.unwrap_or(pfcs_core::AUTO_ADVANCE),
     };
     let segmenter = WarpSegmenter {
         warper,
