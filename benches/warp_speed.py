@@ -12,14 +12,14 @@ by repeat, the median time of one `pfcs.segment` call of:
     per-recording preprocessing step, timed separately), values as given;
   * the default, `pfcs.segment(channels, sub-task channels)`: the whole call (combining,
     the default features of pfcs.features, the default mode);
-  * the same with `max_advance=math.inf` (templates may be skipped through at any speed).
+  * the same with `max_advance=2` (the classic step pattern, the default before 2026-12-21;
+    the default's templates may be run through at any speed where the chain is exact).
 The ratio is median(warp) / median(COS) per choice, then the median over choices.
 """
 from __future__ import annotations
 
 import argparse
 import itertools
-import math
 import resource
 import statistics
 import sys
@@ -62,8 +62,8 @@ def table_setting(n_every=16):
         wg = best_of(lambda: pfcs.segment(Xc, Yc, metric="warp", mode="once", features="raw"))
         sub_c = {c: subs_c[s] for c, s in zip(classes, ch)}
         default = best_of(lambda: pfcs.segment(demo_c, sub_c))  # the whole default call
-        any_speed = best_of(lambda: pfcs.segment(demo_c, sub_c, max_advance=math.inf))
-        rows.append((cos, wp, wg, t_combine, default, any_speed))
+        classic = best_of(lambda: pfcs.segment(demo_c, sub_c, max_advance=2))
+        rows.append((cos, wp, wg, t_combine, default, classic))
     a = np.array(rows)
     med = np.median(a, axis=0)
     print(f"table-setting, {len(rows)} choices, medians of 7 repeats per choice (ms):")
@@ -73,7 +73,7 @@ def table_setting(n_every=16):
     print(f"  (combining the channels, once per choice: {1e3 * med[3]:.2f} ms)")
     print(f"  default pfcs.segment(channels, sub-task channels), the whole call {1e3 * med[4]:7.2f}   "
           f"ratio to COS {np.median(a[:, 4] / a[:, 0]):.2f}")
-    print(f"  the default with max_advance=math.inf (any speed)                {1e3 * med[5]:7.2f}   "
+    print(f"  the default with max_advance=2 (the classic step pattern)        {1e3 * med[5]:7.2f}   "
           f"ratio to COS {np.median(a[:, 5] / a[:, 0]):.2f}")
     # page faults are counted, not timed: a fresh page's fault and zeroing is time the
     # process spends in the kernel (memory the allocator handed back, then touched again)

@@ -22,7 +22,6 @@ decided from the templates alone.
 from __future__ import annotations
 
 import itertools
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
@@ -48,7 +47,7 @@ METHODS: Dict[str, Tuple[Any, ...]] = {
     "paper: raw CCS gaps": (("position",), "raw", "ccs", "gaps", None),
     "pfcs: default, position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None),
     "pfcs: default, position": (("position",), "raw", "warp", None, None),
-    "pfcs: default with max_advance=inf, position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None, {"max_advance": math.inf}),
+    "pfcs: default with max_advance=2 (the classic step pattern), position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None, {"max_advance": 2}),
     "pfcs: warp once, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once", None),
     "pfcs: warp repeat, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "repeat", None),
     "pfcs: warp subset, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "subset", None),
