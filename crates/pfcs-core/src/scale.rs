@@ -140,7 +140,9 @@ pub(crate) fn largest_abs<'a>(arrays: impl IntoIterator<Item = ArrayView2<'a, f6
         let rest = chunks.remainder();
         for c in chunks {
             for (l, &v) in lanes.iter_mut().zip(c) {
-                *l = l.max(finite_abs(v));
+                // a plain comparison (one vector maximum): neither side can be NaN
+                let v = finite_abs(v);
+                *l = if v > *l { v } else { *l };
             }
         }
         let m = rest.iter().fold(m, |m, &v| m.max(finite_abs(v)));

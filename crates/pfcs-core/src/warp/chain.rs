@@ -420,10 +420,57 @@ fn back_step_wide(rev: &[f64], out: &mut [f64], dist: &[f64], jmax: usize, sc: &
             &mut sc.t2,
         );
     }
-    let mut m = f64::INFINITY;
-    for f in (head..len).rev() {
-        m = fmin(m, rev[f]);
-        out[f] = m + dist[f];
+    // frames whose window runs past the last frame: a running minimum from the end
+    suffix_min(&rev[head..len], &mut out[head..], &dist[head..len]);
+}
+
+/// `b[i] = min(a[i..]) + dist[i]` for every `i` (the three of one length): [`prefix_min`]
+/// run from the end, with four interleaved scans where the row is long enough (a chain of
+/// dependent minima otherwise); the minimum is exact in any order, so the same bits as the
+/// plain loop.
+fn suffix_min(a: &[f64], b: &mut [f64], dist: &[f64]) {
+    const K: usize = 4;
+    let n = b.len();
+    let (a, dist) = (&a[..n], &dist[..n]);
+    let inf = f64::INFINITY;
+    if n < 8 * K {
+        let mut m = inf;
+        for i in (0..n).rev() {
+            m = fmin(m, a[i]);
+            b[i] = m + dist[i];
+        }
+        return;
+    }
+    // chunk k is [r + k c, r + (k + 1) c), the first also takes the r = n - K c before it
+    let c = n / K;
+    let r = n - K * c;
+    let mut m = [inf; K];
+    for i in (0..c).rev() {
+        for (k, mk) in m.iter_mut().enumerate() {
+            let at = r + k * c + i;
+            *mk = fmin(*mk, a[at]);
+            b[at] = *mk;
+        }
+    }
+    for at in (0..r).rev() {
+        m[0] = fmin(m[0], a[at]);
+        b[at] = m[0];
+    }
+    // chunk k: the minimum of the chunks after it, then the distances
+    let mut carry = inf;
+    for k in (0..K).rev() {
+        let (lo, hi) = (if k == 0 { 0 } else { r + k * c }, r + (k + 1) * c);
+        let (bk, dk) = (&mut b[lo..hi], &dist[lo..hi]);
+        if k + 1 == K {
+            for (bb, &dd) in bk.iter_mut().zip(dk) {
+                *bb += dd;
+            }
+        } else {
+            for (bb, &dd) in bk.iter_mut().zip(dk) {
+                *bb = fmin(*bb, carry) + dd;
+            }
+        }
+        carry = fmin(carry, m[k]);
     }
 }
 
@@ -1170,5 +1217,19 @@ mod tests {
         let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
         let chain = Chain::of(Occurrence::Repeat, &views, &[0, 1], 2).advancing(usize::MAX);
         assert!(Lanes::of(&chain).is_none());
+    }
+
+    #[test]
+    fn the_suffix_minimum_is_its_definition() {
+        for n in 0..140 {
+            let a = noise(n, n as u64 + 3);
+            let dist = noise(n, n as u64 + 99);
+            let mut got = vec![f64::NAN; n];
+            suffix_min(&a, &mut got, &dist);
+            let want: Vec<f64> = (0..n)
+                .map(|i| a[i..].iter().fold(f64::INFINITY, |m, &v| fmin(m, v)) + dist[i])
+                .collect();
+            assert_eq!(bits(&got), bits(&want), "n = {n}");
+        }
     }
 }
