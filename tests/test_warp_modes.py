@@ -315,13 +315,14 @@ def test_relaxation_meets_the_exact_programme_on_structured_chains():
 @given(st.integers(0, 2**31 - 1), st.sampled_from([1, 2, 3, 5, math.inf]))
 def test_max_advance_segment_costs_are_the_references_alignments(seed, advance):
     """Each segment's cost is the reference DTW with that step pattern (tests/reference.py),
-    and the segments tile the demonstration; the chain at 2 is the default's."""
+    and the segments tile the demonstration (at 2, the classic pattern; math.inf, what the
+    default runs where the chain is exact)."""
     rng = np.random.default_rng(seed)
     templates = [np.cumsum(rng.normal(size=(int(rng.integers(4, 12)), 2)), axis=0) for _ in range(3)]
     # each template performed up to three times as fast (every 1st, 2nd or 3rd sample)
     X = np.concatenate([y[:: int(rng.integers(1, 4))] for y in templates])
     X = X + rng.normal(0, 0.05, X.shape)
-    core = None if advance == 2 else (2**63 - 1 if advance == math.inf else advance)
+    core = 2**63 - 1 if advance == math.inf else advance
     try:
         rows = _pfcs.warp(X, templates, [0, 1, 2], None, "repeat", 1, None, None, max_advance=core)
     except ValueError as e:
