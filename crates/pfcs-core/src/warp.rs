@@ -196,12 +196,17 @@ impl Warper {
         if self.max_advance != AUTO_ADVANCE {
             return self.max_advance;
         }
-        let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
-        if self.order.is_none() && self.occurrence != Occurrence::Repeat && !exact {
+        if self.order.is_none() && self.occurrence != Occurrence::Repeat && !self.exact(n_classes) {
             DEFAULT_MAX_ADVANCE
         } else {
             usize::MAX
         }
+    }
+
+    /// Whether `n_classes` with the order unknown are solved by the exact `2^C` programme
+    /// (else by the relaxation).
+    fn exact(&self, n_classes: usize) -> bool {
+        n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES)
     }
 
     /// The bytes [`Warper::segment`] allocates for a demonstration of `dims` (`T x d`),
@@ -372,7 +377,7 @@ impl Warper {
             .map(|y| block_mean_scaled(*y, s, unit))
             .collect();
         let yv: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
-        let exact = n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES);
+        let exact = self.exact(n_classes);
         let cancel = &self.cancel;
         let advance = self.advance(n_classes);
         let found = match (&self.order, self.occurrence) {

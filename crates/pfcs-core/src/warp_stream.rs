@@ -365,7 +365,8 @@ impl WarpStream {
             states,
             accept,
             prefix,
-            advance: warper.max_advance.max(1),
+            // the offline warp's advance (AUTO_ADVANCE resolved the same way)
+            advance: warper.advance(n_classes).max(1),
             cost: vec![f64::INFINITY; cells],
             next: vec![f64::INFINITY; cells],
             start: vec![0; cells],

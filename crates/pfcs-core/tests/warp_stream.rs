@@ -732,3 +732,28 @@ fn the_stream_equals_offline_on_data_times_extreme_powers_of_two() {
     }
     assert!(compared > 80, "{compared}");
 }
+
+#[test]
+fn the_stream_of_the_default_method_s_warper_runs_the_offline_advance() {
+    // WarpSegmenter::default()'s warper asks for the automatic advance: the stream resolves
+    // it as the offline warp does (unbounded here), not as a literal 0 or 1
+    let mut rng = Rng(11);
+    let x = walk(&mut rng, 120, 2);
+    let ys = [
+        x.slice(s![..60, ..]).to_owned(),
+        x.slice(s![60.., ..]).to_owned(),
+    ];
+    let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+    let demo = ndarray::concatenate![
+        ndarray::Axis(0),
+        x.slice(s![..60;3, ..]),
+        x.slice(s![60..;3, ..])
+    ];
+    let warper = WarpSegmenter::default().warper;
+    let offline = warper
+        .segment(demo.view(), &views, &[0, 1])
+        .expect("unbounded advances fit");
+    let mut stream = WarpStream::new(&warper, &views, &[0, 1]).unwrap();
+    let (_, finished) = stream_all(&mut rng, &mut stream, &demo);
+    same(&offline, &finished.expect("the stream fits too")).unwrap();
+}
