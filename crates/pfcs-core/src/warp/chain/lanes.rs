@@ -94,7 +94,7 @@ impl Chain {
         let mut dist = vec![0.0; self.frames.columns[0].len()];
         let mut end_cost = Vec::with_capacity(t * states);
         let mut end_row = Vec::with_capacity(t * states);
-        let (mut entry, mut low) = (vec![inf; lanes.widest], vec![inf; lanes.widest]);
+        let mut entry = vec![inf; lanes.widest];
         let every = Cancel::every(lanes.cells + dist.len());
         for k in 0..t {
             if k % every == 0 && self.cancel.is_cancelled() {
@@ -106,7 +106,7 @@ impl Chain {
             for g in &lanes.groups {
                 let (len, n) = (lens[g.template], g.rows.len());
                 let dj = &dist[self.frames.offset[g.template]..][..len];
-                let (entry, low) = (&mut entry[..n], &mut low[..n]);
+                let entry = &mut entry[..n];
                 for (e, &r) in entry.iter_mut().zip(&g.rows) {
                     let row = &self.rows[r];
                     *e = match k {
@@ -116,18 +116,23 @@ impl Chain {
                     } + row.penalty;
                 }
                 let cells = &mut cost[g.offset..g.offset + len * n];
-                let (first, rest) = cells.split_at_mut(n);
-                // frame 0: from the entry or staying; the running minimum starts with it
-                for ((c, m), &e) in first.iter_mut().zip(low.iter_mut()).zip(entry.iter()) {
-                    *m = fmin(inf, *c);
-                    *c = fmin(e, *c) + dj[0];
+                // the lanes in chunks whose running minima stay in registers
+                let mut lane = 0;
+                while n - lane >= 16 {
+                    scan::<16>(cells, n, lane, entry, dj);
+                    lane += 16;
                 }
-                // frame f: the least cost of frames 0..=f before this sample
-                for (frame, &df) in rest.chunks_exact_mut(n).zip(&dj[1..]) {
-                    for (c, m) in frame.iter_mut().zip(low.iter_mut()) {
-                        *m = fmin(*m, *c);
-                        *c = *m + df;
-                    }
+                if n - lane >= 8 {
+                    scan::<8>(cells, n, lane, entry, dj);
+                    lane += 8;
+                }
+                if n - lane >= 4 {
+                    scan::<4>(cells, n, lane, entry, dj);
+                    lane += 4;
+                }
+                while lane < n {
+                    scan::<1>(cells, n, lane, entry, dj);
+                    lane += 1;
                 }
             }
             // the end states in the chain's row order (the first of equal rows)
@@ -141,5 +146,30 @@ impl Chain {
             }
         }
         (end_cost, end_row)
+    }
+}
+
+/// One step of lanes `lane..lane + W` of a template's cells (`n` lanes a frame, the frames
+/// in `dj`'s order): frame 0 from the entry or staying, frame `f` the least cost of frames
+/// `0..=f` before this sample plus its distance. The running minima are a local array, so
+/// they stay in registers: through memory, each frame's minimum waited on the store of the
+/// one before (the lanes' scan ran at a store-forwarding latency per frame).
+#[inline(always)]
+fn scan<const W: usize>(cells: &mut [f64], n: usize, lane: usize, entry: &[f64], dj: &[f64]) {
+    let inf = f64::INFINITY;
+    let mut low = [inf; W];
+    let first: &mut [f64; W] = (&mut cells[lane..lane + W]).try_into().expect("W lanes");
+    let entry: &[f64; W] = entry[lane..lane + W].try_into().expect("W lanes");
+    for i in 0..W {
+        low[i] = fmin(inf, first[i]);
+        first[i] = fmin(entry[i], first[i]) + dj[0];
+    }
+    for (f, &df) in dj.iter().enumerate().skip(1) {
+        let at = f * n + lane;
+        let frame: &mut [f64; W] = (&mut cells[at..at + W]).try_into().expect("W lanes");
+        for i in 0..W {
+            low[i] = fmin(low[i], frame[i]);
+            frame[i] = low[i] + df;
+        }
     }
 }
