@@ -1,6 +1,6 @@
 """Issue 16's measurements of the default method beyond the recording it was chosen on.
 
-    python research/generalisation.py handwriting [--seeds 2 3] [--words 40] [--mode once]
+    python research/generalisation.py handwriting [--seeds 2 3] [--words 40] [--mode once] [--breakdown]
     python research/generalisation.py strides     [--mode once]
 
 handwriting: LASA words of 3 shapes (pfcs.experiments.handwriting.speed_words with
@@ -9,7 +9,9 @@ elsewhere on the page (another demonstration of each shape), plus one template o
 the word does not contain; `pfcs.segment(word, templates)` with its defaults (or --mode).
 Prints the mean and minimum fraction of the shapes' samples labelled right (connecting
 strokes are not scored). Seed 1 was used by earlier sessions to choose; 2 and 3 are held
-out.
+out. --breakdown also prints the words holding one of LASA's Multi_Models shapes (whose seven
+demonstrations follow two or three different paths, so a template may be another path than
+the word's) apart from the others, and the same words with the writing order given.
 
 strides: the table-setting tasks with all four demonstrations per class, the default at
 every stride 2..40 against the automatic one; prints the strides more than 2 points away.
@@ -24,27 +26,62 @@ import numpy as np
 import pfcs
 
 
-def handwriting(seeds, n_words, mode):
+def handwriting(seeds, n_words, mode, breakdown=False):
     from pfcs.datasets import lasa_demos, lasa_shapes
     from pfcs.experiments.handwriting import speed_words
 
     shapes = lasa_shapes()
     for seed in seeds:
         rng = np.random.default_rng(seed)
-        accs = []
+        accs, given, multi = [], [], []
         for w in speed_words(n_words, seed=seed, connect=True):
             templates = dict(w.templates)
             pool = [s for s in shapes if s not in templates]
             extra = pool[rng.integers(0, len(pool))]
             templates[extra] = lasa_demos(extra)[rng.integers(0, 7)]
-            seg = pfcs.segment(w.demo, templates, **({} if mode is None else {"mode": mode}))
-            names = list(seg.names)
-            label = np.array([list(w.names).index(names[k]) if names[k] in w.names else -2 for k in seg.labels])
-            truth = w.truth()
-            scored = truth >= 0
-            accs.append(float(np.mean(label[scored] == truth[scored])))
+            kw = {} if mode is None else {"mode": mode}
+            accs.append(_right(w, pfcs.segment(w.demo, templates, **kw)))
+            if breakdown:
+                given.append(_right(w, pfcs.segment(w.demo, templates, order=list(w.classes), **kw)))
+                multi.append(_path(w))
         print(f"handwriting seed {seed}, {n_words} words, mode {mode or 'default'}: "
               f"mean {np.mean(accs):.4f} min {np.min(accs):.4f}")
+        if breakdown:
+            a, g, p = np.array(accs), np.array(given), np.array(multi)
+            for what, k in (("no Multi_Models shape", 0), ("a Multi_Models shape, its template on the word's path", 1),
+                            ("a Multi_Models template on another path", 2)):
+                sel = p == k
+                print(f"  {sel.sum():2d} words with {what}: mean {a[sel].mean():.4f} "
+                      f"(order given: {g[sel].mean():.4f})")
+            print(f"  with the writing order given (order=...): mean {g.mean():.4f} min {g.min():.4f}")
+
+
+def _path(w):
+    """0: the word holds no Multi_Models shape; 1: it does, and each such template follows the
+    word's path; 2: some template follows another of the shape's paths (its first sample more
+    than 10 mm from that of the word's drawing: the paths of a Multi_Models shape start
+    23-52 mm apart, the demonstrations of one path within 6 mm of each other)."""
+    from pfcs.datasets import lasa_demos
+
+    multi = [c for c in w.classes if c.startswith("Multi_Models")]
+    if not multi:
+        return 0
+    for c in multi:
+        demos = lasa_demos(c)
+        drawn, template = demos[w.word_demos[w.classes.index(c)]], demos[w.template_demos[c]]
+        if np.linalg.norm(drawn[0] - template[0]) > 10:
+            return 2
+    return 1
+
+
+def _right(w, seg):
+    """The fraction of the word's shape samples labelled with their shape (connecting
+    strokes are not scored; a sample given the unused template counts as wrong)."""
+    names = list(seg.names)
+    label = np.array([list(w.names).index(names[k]) if names[k] in w.names else -2 for k in seg.labels])
+    truth = w.truth()
+    scored = truth >= 0
+    return float(np.mean(label[scored] == truth[scored]))
 
 
 def strides(mode):
@@ -71,9 +108,11 @@ def main():
     p.add_argument("--seeds", type=int, nargs="+", default=[2, 3])
     p.add_argument("--words", type=int, default=40)
     p.add_argument("--mode", default=None)
+    p.add_argument("--breakdown", action="store_true",
+                   help="handwriting: also words with / without Multi_Models shapes, and the order given")
     a = p.parse_args()
     if a.what == "handwriting":
-        handwriting(a.seeds, a.words, a.mode)
+        handwriting(a.seeds, a.words, a.mode, a.breakdown)
     else:
         strides(a.mode)
 
