@@ -1178,10 +1178,16 @@ mod tests {
             Array2::from_shape_fn((n, d), |(m, c)| v[d * m + c] + 0.01 * m as f64)
         };
         let mut compared = 0;
-        for (case, &(c, per_class, d)) in [(3, 1, 2), (4, 2, 1), (5, 1, 4), (3, 3, 3)]
-            .iter()
-            .enumerate()
-        {
+        // 4, 8, 16, 32 and 64 rows a template: one chunk of lanes, several, and each width
+        let cases = [
+            (3, 1, 2),
+            (4, 2, 1),
+            (5, 1, 4),
+            (3, 3, 3),
+            (6, 1, 2),
+            (7, 1, 1),
+        ];
+        for (case, &(c, per_class, d)) in cases.iter().enumerate() {
             let seed = 10 * case as u64;
             let x = mk(90, d, seed);
             let ys: Vec<Array2<f64>> = (0..c * per_class)
@@ -1211,7 +1217,7 @@ mod tests {
                 assert!(Lanes::of(&short).is_none());
             }
         }
-        assert_eq!(compared, 24);
+        assert_eq!(compared, 36);
         // chains with one row per template (a known order, the repeat chain) keep the rows
         let ys = [mk(8, 2, 1), mk(9, 2, 2)];
         let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
