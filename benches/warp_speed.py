@@ -14,7 +14,8 @@ by repeat, the median time of one `pfcs.segment` call of:
     the default features of pfcs.features, the default mode);
   * the same with `max_advance=2` (the classic step pattern, the default before 2026-12-21;
     the default's templates may be run through at any speed where the chain is exact).
-The ratio is median(warp) / median(COS) per choice, then the median over choices.
+The ratio is median(warp) / median(COS) per choice, then the median over choices; the
+default's is checked against issue 16's target (TARGET, 3x) in the last line.
 """
 from __future__ import annotations
 
@@ -31,6 +32,11 @@ import pfcs
 from pfcs.channels import combine
 from pfcs.experiments.table_setting import TASK
 from pfcs.io import load_table_setting
+
+
+#: Issue 16: a default call on the table-setting task at most this many times the paper's
+#: COS gaps on the same recording (the median over choices of the per-choice ratio).
+TARGET = 3.0
 
 
 def best_of(f, repeats=7):
@@ -75,6 +81,9 @@ def table_setting(n_every=16):
           f"ratio to COS {np.median(a[:, 4] / a[:, 0]):.2f}")
     print(f"  the default with max_advance=2 (the classic step pattern)        {1e3 * med[5]:7.2f}   "
           f"ratio to COS {np.median(a[:, 5] / a[:, 0]):.2f}")
+    ratio = float(np.median(a[:, 4] / a[:, 0]))
+    print(f"  target (issue 16): the default <= {TARGET:g}x the paper's COS gaps: "
+          f"{'met' if ratio <= TARGET else 'NOT met'} ({ratio:.2f}x)")
     # page faults are counted, not timed: a fresh page's fault and zeroing is time the
     # process spends in the kernel (memory the allocator handed back, then touched again)
     faults = (
