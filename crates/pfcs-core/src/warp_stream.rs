@@ -164,6 +164,8 @@ pub struct WarpStream {
     new_cost: Vec<f64>,
     new_row: Vec<usize>,
     pre: Vec<(f64, u32)>,
+    /// The cells within reach of a row's running minimum (unbounded advances).
+    reach: Vec<Candidate>,
     records: Vec<Record>,
     free: Vec<u32>,
     generation: u64,
@@ -378,6 +380,7 @@ impl WarpStream {
             new_cost: vec![f64::INFINITY; states],
             new_row: vec![usize::MAX; states],
             pre: vec![(f64::INFINITY, NONE); states],
+            reach: Vec::new(),
             records: Vec::new(),
             free: Vec::new(),
             generation: 0,
@@ -784,6 +787,7 @@ impl WarpStream {
                 &self.dist[self.frame_at[row.template]..][..len],
                 (entry, k, eptr),
                 self.advance,
+                &mut self.reach,
             );
             let last = self.next[o + len - 1];
             if last < self.new_cost[row.to] {
@@ -998,12 +1002,17 @@ fn relax(
     dist: &[f64],
     entry: (f64, usize, u32),
     advance: usize,
+    within: &mut Vec<Candidate>,
 ) {
     let (ac, ast, ap) = a;
     let (bc, bst, bp) = b;
     let len = ac.len();
     let min = |p: f64, q: f64| if p < q { p } else { q };
     let reach = |m: f64| m + 1e-12 * m.abs() + f64::MIN_POSITIVE;
+    if advance != 2 && advance >= len - 1 {
+        running(ac, ast, ap, (bc, bst, bp), dist, entry, within);
+        return;
+    }
     if advance != 2 {
         // advances of up to `advance` frames (scalar: O(advance) per cell), the candidates
         // in the same order as below: frame i, i - 1, .., then the entry for frame 0
@@ -1064,5 +1073,67 @@ fn relax(
             ],
         );
         (bc[i], bst[i], bp[i]) = (m + dist[i], s, p);
+    }
+}
+
+/// A cell of the previous block: (cost, segment start, record).
+type Candidate = (f64, usize, u32);
+
+/// [`relax`] where the advances reach every frame: frame `i` from the least of frames
+/// `0..=i` (frame 0 also from `entry`), in one pass. The general loop took O(i) a cell,
+/// O(len^2) a row. The running minimum is the one the general loop forms (a minimum is
+/// exact in any order), and `within` holds the cells within reach of it, so the cell keeps
+/// the same start and record: the latest start within reach, of equal starts the latest
+/// frame (the general loop's scan from frame `i` down).
+#[inline(always)]
+fn running(
+    ac: &[f64],
+    ast: &[usize],
+    ap: &[u32],
+    (bc, bst, bp): (&mut [f64], &mut [usize], &mut [u32]),
+    dist: &[f64],
+    entry: (f64, usize, u32),
+    within: &mut Vec<Candidate>,
+) {
+    let reach = |m: f64| m + 1e-12 * m.abs() + f64::MIN_POSITIVE;
+    let latest = |w: &[Candidate]| {
+        let mut best: Option<(usize, u32)> = None;
+        for &(_, s, p) in w {
+            if best.is_none_or(|(b, _)| s >= b) {
+                best = Some((s, p));
+            }
+        }
+        best
+    };
+    // frame 0: itself, then the entry (which reaches frame 0 only)
+    let m = if entry.0 < ac[0] { entry.0 } else { ac[0] };
+    let r = reach(m);
+    let mut best = (ac[0] <= r).then_some((ast[0], ap[0]));
+    if entry.0 <= r && best.is_none_or(|(b, _)| entry.1 > b) {
+        best = Some((entry.1, entry.2));
+    }
+    let (s0, p0) = best.unwrap_or((0, NONE));
+    (bc[0], bst[0], bp[0]) = (m + dist[0], s0, p0);
+    // frames 1..: the running minimum of the previous block's frames, without the entry
+    within.clear();
+    let mut low = ac[0];
+    within.push((ac[0], ast[0], ap[0]));
+    let mut best = latest(within);
+    for i in 1..ac.len() {
+        let c = ac[i];
+        if c < low {
+            low = c;
+            let r = reach(low);
+            within.retain(|w| w.0 <= r);
+            best = latest(within);
+        }
+        if c <= reach(low) {
+            within.push((c, ast[i], ap[i]));
+            if best.is_none_or(|(b, _)| ast[i] >= b) {
+                best = Some((ast[i], ap[i]));
+            }
+        }
+        let (s, p) = best.unwrap_or((0, NONE));
+        (bc[i], bst[i], bp[i]) = (low + dist[i], s, p);
     }
 }
