@@ -208,3 +208,35 @@ def test_segment_fetch_h5_defaults_to_position_and_gripper_log(shared_dir, tmp_p
     assert cli.main(argv + ["--mode", "once"]) == 0  # every sub-task exactly once
     once = evaluate.accuracy(np.array(json.loads(out.read_text())["labels"]), truth, ts.classes)
     assert once.overall > 0.95  # the paper's best on these representatives: 91.80
+
+
+def test_segment_takes_the_order_and_the_max_advance(tmp_path, capsys):
+    """--order and --max-advance reach pfcs.segment: a sub-task performed three times as
+    fast as its template fits with the default's unbounded advances, not with the classic
+    step pattern (at most twice as fast); an order that puts it last leaves it out."""
+    t = np.linspace(0, 1, 60)
+    right, up = np.c_[t, 0 * t], np.c_[1 + 0 * t, t]
+    demo = np.r_[np.c_[np.linspace(0, 1, 20), np.zeros(20)], up]
+    np.savetxt(tmp_path / "demo.txt", demo)
+    np.savetxt(tmp_path / "right.txt", right)
+    np.savetxt(tmp_path / "up.txt", up)
+    out = tmp_path / "r.json"
+    argv = ["segment", str(tmp_path / "demo.txt"), "-s", f"right={tmp_path / 'right.txt'}",
+            "-s", f"up={tmp_path / 'up.txt'}", "--out", str(out)]
+
+    def runs(extra):
+        assert cli.main(argv + extra) == 0
+        return [(s["name"], s["start"], s["stop"]) for s in json.loads(out.read_text())["segments"]]
+
+    assert runs([]) == runs(["--max-advance", "inf"]) == [("right", 0, 20), ("up", 20, 80)]
+    assert runs(["--max-advance", "2"]) == [("right", 0, 31), ("up", 31, 80)]
+    assert runs(["--order", "up,right"]) == [("up", 0, 80)]
+    assert runs(["--order", "right,up"]) == [("right", 0, 20), ("up", 20, 80)]
+    capsys.readouterr()
+    assert cli.main(argv + ["--order", "right,cup"]) == 2
+    assert "not a sub-task" in capsys.readouterr().err
+    assert cli.main(argv + ["--metric", "cos", "--max-advance", "2"]) == 2
+    assert "metric='warp' only" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(argv + ["--max-advance", "0"])
+    assert "positive integer or inf" in capsys.readouterr().err

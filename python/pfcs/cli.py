@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 from typing import List, Optional, Sequence
@@ -75,6 +76,21 @@ def _add_recording_options(s: argparse.ArgumentParser) -> None:
     g.add_argument("--frame", metavar="FRAME", help="/tf topics: the child frame, e.g. gripper_link")
     g.add_argument("--field", metavar="FIELD", help="position (default), orientation, pose, velocity, effort, linear, angular, twist, or an attribute path")
     g.add_argument("--joints", type=lambda t: [j for j in t.split(",") if j], metavar="J1,J2", help="JointState topics: the joints to read, in this order")
+
+
+def _max_advance_arg(text: str):
+    if text.strip().lower() in ("inf", "infinity"):
+        return math.inf
+    if not text.strip().isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer or inf, got {text!r} (e.g. --max-advance 2)")
+    return int(text)
+
+
+def _order_arg(text: str) -> List[str]:
+    names = [c.strip() for c in text.split(",") if c.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError(f"expected sub-task names separated by commas, got {text!r} (e.g. --order plate,cup)")
+    return names
 
 
 def _channels_arg(text: str) -> List[str]:
@@ -187,9 +203,10 @@ def _load_inputs(args: argparse.Namespace):
 
 def cmd_segment(args: argparse.Namespace) -> int:
     given, (demo, subtasks), view, smooth = _load_inputs(args)
-    features = getattr(args, "features", None)
+    # the warp's options only where given: the paper's metrics refuse them by name
+    warp_options = {k: getattr(args, k, None) for k in ("features", "order", "max_advance")}
     seg = segment(*given, metric=args.metric, mode=args.mode, method=args.method,
-                  **({} if features is None else {"features": features}))
+                  **{k: v for k, v in warp_options.items() if v is not None})
     print(f"{args.demo}: {len(demo)} samples x {demo.shape[1]} dims, metric {seg.metric}, mode {seg.mode}, smoothing {smooth.spec}")
     print(_segments_table(seg))
     if args.out:
@@ -328,6 +345,13 @@ def parser() -> argparse.ArgumentParser:
                    help="metric warp: auto (default; per channel from the templates: a gripper keeps its level, "
                         "a position is compared by its changes, so where a sub-task was recorded does not matter) "
                         "or raw (the values as given)")
+    s.add_argument("--order", type=_order_arg, default=None, metavar="A,B,...",
+                   help="metric warp, modes subset and once: the sub-tasks in the order they are performed, if known "
+                        "(exact and linear in the sub-tasks; default: the order is found)")
+    s.add_argument("--max-advance", dest="max_advance", type=_max_advance_arg, default=None, metavar="N",
+                   help="metric warp: the most template frames one block may advance, a positive integer or inf "
+                        "(default: inf where the chain is solved exactly, 2 above 12 sub-tasks with the order "
+                        "unknown; 2 is the classic step pattern)")
     s.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
     s.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
     s.add_argument("--out", metavar="FILE", help="write the result to .json (segments and labels) or .csv (segments)")
