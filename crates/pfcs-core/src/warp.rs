@@ -404,7 +404,7 @@ impl Warper {
             ),
         };
         cancel.check()?;
-        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, advance))?;
+        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, advance, self.occurrence))?;
         let t = demo.nrows();
         let segs: Vec<WarpSegment> = found
             .into_iter()
@@ -459,7 +459,7 @@ pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegm
         .collect()
 }
 
-pub(crate) fn no_alignment(t: usize, s: usize, advance: usize) -> Error {
+pub(crate) fn no_alignment(t: usize, s: usize, advance: usize, occurrence: Occurrence) -> Error {
     let pace = match advance.max(1) {
         1 => "no faster than a sub-task, so it needs at least each sub-task's length".to_string(),
         2 => "at most twice as fast as a sub-task, so it needs at least half of each \
@@ -473,10 +473,30 @@ pub(crate) fn no_alignment(t: usize, s: usize, advance: usize) -> Error {
               first and one for the last frame of each sub-task of more than one"
             .to_string(),
     };
+    // what the occurrence asks of the demonstration, and what would let it through
+    let (of, instead) = match occurrence {
+        Occurrence::Once => (
+            "with occurrence 'once', of every sub-task together",
+            "fewer sub-tasks, or occurrence 'subset' or 'repeat'",
+        ),
+        Occurrence::Subset => (
+            "with occurrence 'subset', of at least one sub-task",
+            "shorter sub-task demonstrations",
+        ),
+        Occurrence::Repeat => (
+            "with occurrence 'repeat', of at least one sub-task",
+            "shorter sub-task demonstrations",
+        ),
+    };
+    let samples = if t == 1 {
+        "1 sample".to_string()
+    } else {
+        format!("{t} samples")
+    };
     Error::ShapeMismatch(format!(
-        "the demonstration ({t} samples) is too short to be explained by the sub-tasks: \
-         warping lets it run {pace} (with occurrence 'once', of every class together; \
-         stride {s}); pass a longer demonstration, fewer sub-tasks or occurrence 'repeat'"
+        "the demonstration ({samples}) is too short to be explained by the sub-tasks: \
+         warping lets it run {pace} ({of}; stride {s}); pass a longer demonstration or \
+         {instead}"
     ))
 }
 

@@ -149,6 +149,8 @@ pub struct WarpStream {
     prefix: bool,
     /// [`Warper::max_advance`] (at least 1).
     advance: usize,
+    /// [`Warper::occurrence`], for messages.
+    occurrence: Occurrence,
     // The programme's state: per cell cost, segment start (block) and record before it.
     cost: Vec<f64>,
     next: Vec<f64>,
@@ -369,6 +371,7 @@ impl WarpStream {
             prefix,
             // the offline warp's advance (AUTO_ADVANCE resolved the same way)
             advance: warper.advance(n_classes).max(1),
+            occurrence: warper.occurrence,
             cost: vec![f64::INFINITY; cells],
             next: vec![f64::INFINITY; cells],
             start: vec![0; cells],
@@ -619,7 +622,7 @@ impl WarpStream {
                      {t} samples; widen the beam or stream without one"
                 )));
             }
-            return Err(no_alignment(t, s, self.advance));
+            return Err(no_alignment(t, s, self.advance, self.occurrence));
         }
         let mut chain = Vec::new();
         let mut r = best;
