@@ -33,7 +33,7 @@ def handwriting(seeds, n_words, mode, breakdown=False):
     shapes = lasa_shapes()
     for seed in seeds:
         rng = np.random.default_rng(seed)
-        accs, given, multi = [], [], []
+        accs, given, multi, exact = [], [], [], []
         for w in speed_words(n_words, seed=seed, connect=True):
             templates = dict(w.templates)
             pool = [s for s in shapes if s not in templates]
@@ -44,15 +44,21 @@ def handwriting(seeds, n_words, mode, breakdown=False):
             if breakdown:
                 given.append(_right(w, pfcs.segment(w.demo, templates, order=list(w.classes), **kw)))
                 multi.append(_path(w))
+                # the word's own templates in the writing order, each exactly once: what is
+                # left once nothing is to be found, at any speed and with the classic pattern
+                own = {c: templates[c] for c in w.classes}
+                exact.append([_right(w, pfcs.segment(w.demo, own, mode="once", order=list(w.classes), max_advance=j))
+                              for j in (None, 2)])
         print(f"handwriting seed {seed}, {n_words} words, mode {mode or 'default'}: "
               f"mean {np.mean(accs):.4f} min {np.min(accs):.4f}")
         if breakdown:
-            a, g, p = np.array(accs), np.array(given), np.array(multi)
+            a, g, p, e = np.array(accs), np.array(given), np.array(multi), np.array(exact)
             for what, k in (("no Multi_Models shape", 0), ("a Multi_Models shape, its template on the word's path", 1),
                             ("a Multi_Models template on another path", 2)):
                 sel = p == k
                 print(f"  {sel.sum():2d} words with {what}: mean {a[sel].mean():.4f} "
-                      f"(order given: {g[sel].mean():.4f})")
+                      f"(order given: {g[sel].mean():.4f}; the word's own templates in its order, once: "
+                      f"{e[sel, 0].mean():.4f}, with max_advance=2 {e[sel, 1].mean():.4f})")
             print(f"  with the writing order given (order=...): mean {g.mean():.4f} min {g.min():.4f}")
 
 
