@@ -27,27 +27,21 @@ import pfcs
 
 
 def handwriting(seeds, n_words, mode, breakdown=False):
-    from pfcs.datasets import lasa_demos, lasa_shapes
-    from pfcs.experiments.handwriting import speed_words
+    from pfcs.experiments.handwriting import shapes_right, unused_template_words
 
-    shapes = lasa_shapes()
     for seed in seeds:
-        rng = np.random.default_rng(seed)
         accs, given, multi, exact = [], [], [], []
-        for w in speed_words(n_words, seed=seed, connect=True):
-            templates = dict(w.templates)
-            pool = [s for s in shapes if s not in templates]
-            extra = pool[rng.integers(0, len(pool))]
-            templates[extra] = lasa_demos(extra)[rng.integers(0, 7)]
+        for w, templates in unused_template_words(n_words, seed):
             kw = {} if mode is None else {"mode": mode}
-            accs.append(_right(w, pfcs.segment(w.demo, templates, **kw)))
+            accs.append(shapes_right(w, pfcs.segment(w.demo, templates, **kw)))
             if breakdown:
-                given.append(_right(w, pfcs.segment(w.demo, templates, order=list(w.classes), **kw)))
+                given.append(shapes_right(w, pfcs.segment(w.demo, templates, order=list(w.classes), **kw)))
                 multi.append(_path(w))
                 # the word's own templates in the writing order, each exactly once: what is
                 # left once nothing is to be found, at any speed and with the classic pattern
                 own = {c: templates[c] for c in w.classes}
-                exact.append([_right(w, pfcs.segment(w.demo, own, mode="once", order=list(w.classes), max_advance=j))
+                exact.append([shapes_right(w, pfcs.segment(w.demo, own, mode="once", order=list(w.classes),
+                                                           max_advance=j))
                               for j in (None, 2)])
         print(f"handwriting seed {seed}, {n_words} words, mode {mode or 'default'}: "
               f"mean {np.mean(accs):.4f} min {np.min(accs):.4f}")
@@ -78,16 +72,6 @@ def _path(w):
         if np.linalg.norm(drawn[0] - template[0]) > 10:
             return 2
     return 1
-
-
-def _right(w, seg):
-    """The fraction of the word's shape samples labelled with their shape (connecting
-    strokes are not scored; a sample given the unused template counts as wrong)."""
-    names = list(seg.names)
-    label = np.array([list(w.names).index(names[k]) if names[k] in w.names else -2 for k in seg.labels])
-    truth = w.truth()
-    scored = truth >= 0
-    return float(np.mean(label[scored] == truth[scored]))
 
 
 def strides(mode):

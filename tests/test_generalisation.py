@@ -10,33 +10,14 @@ import pytest
 import pfcs
 
 
-def _words_with_an_unused_template(seed, n):
-    from pfcs.datasets import lasa_demos, lasa_shapes
-    from pfcs.experiments.handwriting import speed_words
-
-    rng = np.random.default_rng(seed)
-    shapes = lasa_shapes()
-    for w in speed_words(n, seed=seed, connect=True):
-        templates = dict(w.templates)
-        pool = [s for s in shapes if s not in templates]
-        extra = pool[rng.integers(0, len(pool))]
-        templates[extra] = lasa_demos(extra)[rng.integers(0, 7)]
-        yield w, templates
-
-
-def _score(w, seg):
-    names = list(seg.names)
-    label = np.array([list(w.names).index(names[k]) if names[k] in w.names else -2 for k in seg.labels])
-    truth = w.truth()
-    return float(np.mean(label[truth >= 0] == truth[truth >= 0]))
-
-
 def test_handwriting_recorded_elsewhere_with_an_unused_template():
     """LASA words (speed changes, connecting strokes), templates as drawn elsewhere on the
     page plus one shape the word lacks: the default (changes, each shape at most once)
     against positions and against forcing every template in."""
+    from pfcs.experiments.handwriting import shapes_right as _score, unused_template_words
+
     default, raw, once, once2 = [], [], [], []
-    for w, templates in _words_with_an_unused_template(2, 12):
+    for w, templates in unused_template_words(12, 2):
         default.append(_score(w, pfcs.segment(w.demo, templates)))
         raw.append(_score(w, pfcs.segment(w.demo, templates, features="raw")))
         once.append(_score(w, pfcs.segment(w.demo, templates, mode="once")))

@@ -86,18 +86,20 @@ def _max_advance_arg(text: str):
     return int(text)
 
 
-def _order_arg(text: str) -> List[str]:
+def _names(text: str, what: str, example: str) -> List[str]:
+    """Comma-separated names, at least one."""
     names = [c.strip() for c in text.split(",") if c.strip()]
     if not names:
-        raise argparse.ArgumentTypeError(f"expected sub-task names separated by commas, got {text!r} (e.g. --order plate,cup)")
+        raise argparse.ArgumentTypeError(f"expected {what} names separated by commas, got {text!r} (e.g. {example})")
     return names
+
+
+def _order_arg(text: str) -> List[str]:
+    return _names(text, "sub-task", "--order plate,cup")
 
 
 def _channels_arg(text: str) -> List[str]:
-    names = [c.strip() for c in text.split(",") if c.strip()]
-    if not names:
-        raise argparse.ArgumentTypeError(f"expected channel names separated by commas, got {text!r} (e.g. --channels position,gripper)")
-    return names
+    return _names(text, "channel", "--channels position,gripper")
 
 
 #: What `pfcs demo` scores: pfcs's default method first, then the paper's metrics.

@@ -357,8 +357,8 @@ def segment(
         sub-tasks), 2 where more than 12 are searched by the relaxation, which settles far
         later with unbounded advances. Unbounded advances fit a template recorded slower
         than its occurrence (e.g. long idle stretches): on the table-setting task with one
-        demonstration per class 93.6% against 85.2% with 2 (mean of four recordings), at
-        about 1.1 times the time (docs/beyond.md). ``2``: the classic step pattern.
+        demonstration per class 93.6% against 85.2% with 2 (mean of four recordings), in
+        about the time of 2 (docs/beyond.md). ``2``: the classic step pattern.
 
     Returns
     -------

@@ -1011,7 +1011,6 @@ fn relax(
     let (bc, bst, bp) = b;
     let len = ac.len();
     let min = |p: f64, q: f64| if p < q { p } else { q };
-    let reach = |m: f64| m + 1e-12 * m.abs() + f64::MIN_POSITIVE;
     if advance != 2 && advance >= len - 1 {
         running(ac, ast, ap, (bc, bst, bp), dist, entry, within);
         return;
@@ -1079,6 +1078,13 @@ fn relax(
     }
 }
 
+/// The largest cost within `1e-12` of `m` (the offline `start_of`'s tolerance): the cells
+/// a start is taken from.
+#[inline(always)]
+fn reach(m: f64) -> f64 {
+    m + 1e-12 * m.abs() + f64::MIN_POSITIVE
+}
+
 /// A cell of the previous block: (cost, segment start, record).
 type Candidate = (f64, usize, u32);
 
@@ -1098,7 +1104,6 @@ fn running(
     entry: (f64, usize, u32),
     within: &mut Vec<Candidate>,
 ) {
-    let reach = |m: f64| m + 1e-12 * m.abs() + f64::MIN_POSITIVE;
     let latest = |w: &[Candidate]| {
         let mut best: Option<(usize, u32)> = None;
         for &(_, s, p) in w {

@@ -54,6 +54,7 @@ from ..datasets import LASA_DEMOS_PER_SHAPE, LASA_SHAPES, Word, connect_word, la
 __all__ = [
     "PREPROCESS", "TEMPLATES", "HandwritingResult", "run", "make_words", "figure", "main",
     "SPEED_RANGE", "STROKE_LENGTH", "STROKE_SCORING", "SpeedMethod", "SPEED_METHODS", "SpeedResult", "speed_words", "speed_run",
+    "unused_template_words", "shapes_right",
 ]  # fmt: skip
 
 #: Valid preprocessing choices.
@@ -591,6 +592,32 @@ def speed_words(
             joined.append(connect_word(w, np.reshape(offsets, (-1, 2))))
         out = joined
     return out
+
+
+def unused_template_words(n_words: int, seed: int) -> List[Tuple[Word, Dict[str, np.ndarray]]]:
+    """Issue 16's handwriting test: :func:`speed_words` with connecting strokes, each word's
+    templates (other demonstrations, as recorded) plus one demonstration of a shape the word
+    does not contain, drawn by ``numpy.random.default_rng(seed)`` (the shape, then which of
+    its demonstrations). Returns (word, templates) pairs."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for w in speed_words(n_words, seed=seed, connect=True):
+        templates = dict(w.templates)
+        pool = [s for s in LASA_SHAPES if s not in templates]
+        extra = pool[rng.integers(0, len(pool))]
+        templates[extra] = lasa_demos(extra)[rng.integers(0, LASA_DEMOS_PER_SHAPE)]
+        out.append((w, templates))
+    return out
+
+
+def shapes_right(word: Word, seg: Any) -> float:
+    """The fraction of the word's shape samples labelled with their shape (connecting
+    strokes are not scored; a sample given a template the word lacks counts as wrong)."""
+    names = list(seg.names)
+    label = np.array([list(word.names).index(names[k]) if names[k] in word.names else -2 for k in seg.labels])
+    truth = word.truth()
+    scored = truth >= 0
+    return float(np.mean(label[scored] == truth[scored]))
 
 
 def _velocity(X: np.ndarray) -> np.ndarray:
