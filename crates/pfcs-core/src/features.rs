@@ -365,8 +365,9 @@ impl Plan {
     }
 
     /// [`Plan::apply`] over the flat row-major `xs` (`d` columns, each value as `sc` scales
-    /// it) into `out`, one output column at a time: a tight strided loop over the samples
-    /// each, with the column's divisor tested once (every value as [`Plan::row`] forms it).
+    /// it) into `out`, one output column at a time (a tight strided loop over the samples
+    /// each), then every column divided by its scale in one pass (every value as
+    /// [`Plan::row`] forms it).
     #[inline(always)]
     fn columns_into(&self, xs: &[f64], d: usize, sc: impl Fn(f64) -> f64 + Copy, out: &mut [f64]) {
         let width = self.columns.len();
@@ -376,12 +377,12 @@ impl Plan {
         } else {
             Vec::new()
         };
-        for (j, (col, &div)) in self.columns.iter().zip(&self.divide).enumerate() {
+        for (j, col) in self.columns.iter().enumerate() {
             let column = out[j..].iter_mut().step_by(width);
             match col {
                 Column::Value(c) => {
                     let values = xs[*c..].iter().step_by(d);
-                    each_divided(column, values.map(|&v| sc(v)), div);
+                    column.zip(values).for_each(|(o, &v)| *o = sc(v));
                 }
                 Column::Change(c) => {
                     let mut values = xs[*c..].iter().step_by(d).map(|&v| sc(v));
@@ -392,21 +393,27 @@ impl Plan {
                         before = v;
                         dv
                     }));
-                    each_divided(column, changes, div);
+                    column.zip(changes).for_each(|(o, v)| *o = v);
                 }
                 Column::Held(g, factor) => {
+                    // the squared distances, then their roots in one contiguous pass (vector
+                    // lanes; a root per row in the row loop was its slowest step)
                     let rows = xs.chunks_exact(d).zip(&onsets);
-                    let held = rows.map(|(r, &b)| match b {
-                        AT_REST => 0.0,
-                        b => {
-                            let at = &xs[b * d..(b + 1) * d];
-                            carried(g.clone().map(|c| (sc(r[c]), sc(at[c]))), *factor)
-                        }
-                    });
-                    each_divided(column, held, div);
+                    let mut held: Vec<f64> = rows
+                        .map(|(r, &b)| match b {
+                            AT_REST => 0.0,
+                            b => {
+                                let at = &xs[b * d..(b + 1) * d];
+                                squared(g.clone().map(|c| (sc(r[c]), sc(at[c]))))
+                            }
+                        })
+                        .collect();
+                    roots(&mut held, &onsets, *factor);
+                    column.zip(held).for_each(|(o, v)| *o = v);
                 }
             }
         }
+        divide_columns(out, &self.divide);
     }
 
     /// Per sample of the flat row-major `xs` (`d` columns, scaled by `sc`) the sample where
@@ -428,17 +435,47 @@ impl Plan {
     }
 }
 
-/// `out = divided(v, div)` for each pair, the divisor tested once.
+/// Each row of the flat row-major `out` (`divide.len()` columns) divided by `divide`,
+/// column by column (untouched where every divisor is 1): one contiguous pass over runs
+/// of four rows, so the divisions fill vector lanes (a division per value, one column at a
+/// time, was the features' slowest step). The same quotients as [`divided`].
+fn divide_columns(out: &mut [f64], divide: &[f64]) {
+    if divide.iter().all(|&d| d == 1.0) {
+        return;
+    }
+    // four rows' divisors in a row: every run of `4 * width` values takes the same pattern
+    let pattern: Vec<f64> = divide
+        .iter()
+        .copied()
+        .cycle()
+        .take(4 * divide.len())
+        .collect();
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { divide_runs_avx2(out, &pattern) };
+    }
+    divide_runs(out, &pattern)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn divide_runs_avx2(out: &mut [f64], pattern: &[f64]) {
+    divide_runs(out, pattern)
+}
+
+/// `out` in runs of `pattern.len()` values, each divided by its place in `pattern` (`v / 1`
+/// is `v`: a column that keeps its scale is divided by one).
 #[inline(always)]
-fn each_divided<'a>(
-    out: impl Iterator<Item = &'a mut f64>,
-    values: impl Iterator<Item = f64>,
-    div: f64,
-) {
-    if div == 1.0 {
-        out.zip(values).for_each(|(o, v)| *o = v);
-    } else {
-        out.zip(values).for_each(|(o, v)| *o = v / div);
+fn divide_runs(out: &mut [f64], pattern: &[f64]) {
+    let mut runs = out.chunks_exact_mut(pattern.len());
+    for run in &mut runs {
+        for (v, &d) in run.iter_mut().zip(pattern) {
+            *v /= d;
+        }
+    }
+    for (v, &d) in runs.into_remainder().iter_mut().zip(pattern) {
+        *v /= d;
     }
 }
 
@@ -458,8 +495,37 @@ fn change(x: f64, before: Option<f64>) -> f64 {
 /// differences, times `factor`.
 #[inline(always)]
 fn carried(pairs: impl Iterator<Item = (f64, f64)>, factor: f64) -> f64 {
-    let d2: f64 = pairs.map(|(v, b)| (v - b) * (v - b)).sum();
-    d2.sqrt() * factor
+    squared(pairs).sqrt() * factor
+}
+
+/// The squared norm of [`carried`].
+#[inline(always)]
+fn squared(pairs: impl Iterator<Item = (f64, f64)>) -> f64 {
+    pairs.map(|(v, b)| (v - b) * (v - b)).sum()
+}
+
+/// [`carried`] of the squared norms `held` in place, 0 where a row is [`AT_REST`].
+fn roots(held: &mut [f64], onsets: &[usize], factor: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked on the line above.
+        return unsafe { roots_avx2(held, onsets, factor) };
+    }
+    roots_portable(held, onsets, factor)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn roots_avx2(held: &mut [f64], onsets: &[usize], factor: f64) {
+    roots_portable(held, onsets, factor)
+}
+
+#[inline(always)]
+fn roots_portable(held: &mut [f64], onsets: &[usize], factor: f64) {
+    for (v, &b) in held.iter_mut().zip(onsets) {
+        let root = v.sqrt() * factor;
+        *v = if b == AT_REST { 0.0 } else { root };
+    }
 }
 
 /// `v` divided by a column's scale (untouched where that is 1).
@@ -614,16 +680,15 @@ fn plan_scaled(
     }
     // in place, the operations `Plan::apply` does on the demonstration: times the factor,
     // then divided by the scale (the same bits for the same values)
-    if factor.iter().chain(&plan.divide).any(|&v| v != 1.0) {
-        for y in ys.iter_mut() {
-            let flat = y.as_slice_mut().expect("standard layout");
-            for (j, (&f, &d)) in factor.iter().zip(&plan.divide).enumerate() {
-                if f != 1.0 || d != 1.0 {
-                    let column = flat.get_mut(j..).unwrap_or_default().iter_mut();
-                    column.step_by(width).for_each(|v| *v = *v * f / d);
-                }
+    for y in ys.iter_mut() {
+        let flat = y.as_slice_mut().expect("standard layout");
+        for (j, &f) in factor.iter().enumerate() {
+            if f != 1.0 {
+                let column = flat.get_mut(j..).unwrap_or_default().iter_mut();
+                column.step_by(width).for_each(|v| *v *= f);
             }
         }
+        divide_columns(flat, &plan.divide);
     }
     (plan, ys, kinds, several)
 }

@@ -222,6 +222,22 @@ fn back_step_portable(rev: &[f64], out: &mut [f64], dist: &[f64]) {
     }
 }
 
+/// The least of `v` (`inf` if empty; costs, never NaN), in 8 independent lanes so that it
+/// vectorises: the minimum is exact in any order.
+#[inline(always)]
+fn least(v: &[f64]) -> f64 {
+    let mut lanes = [f64::INFINITY; 8];
+    let chunks = v.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (l, &x) in lanes.iter_mut().zip(c) {
+            *l = fmin(*l, x);
+        }
+    }
+    let m = rest.iter().fold(f64::INFINITY, |m, &x| fmin(m, x));
+    lanes.iter().fold(m, |m, &x| fmin(m, x))
+}
+
 /// The default [`Warper::max_advance`](crate::Warper::max_advance): a template advances 0, 1
 /// or 2 frames per demonstration block (the demonstration at most twice as fast).
 pub const DEFAULT_MAX_ADVANCE: usize = 2;
@@ -308,16 +324,18 @@ fn window_min(a: &[f64], w: usize, out: &mut [f64], dist: &[f64], t1: &mut [f64]
     }
 }
 
-/// `b[f] = min(start, a[0..=f]) + dist[f]` for every `f < b.len()`: a running minimum, a
-/// serial scan, run as four interleaved scans of the row's quarters (independent chains of
-/// `min`, so their latencies overlap) whose carries are then applied in a vectorised pass.
+/// `b[f] = min(start, a[0..=f]) + dist[f]` for every `f < b.len()`: a running minimum.
+/// Four frames at a time: the minimum up to frame `f` is the minimum up to `f - 4` and of
+/// the window `a[f-3..=f]`, so the only dependent step is one vector minimum per four
+/// frames (the windows are shifted loads), and the distances are added as it goes. The
+/// minimum is exact in any order: the same bits as the plain loop.
 /// Returns the minimum of `start` and all of `a[..b.len()]`.
 #[inline(always)]
 fn prefix_min(a: &[f64], b: &mut [f64], dist: &[f64], start: f64) -> f64 {
     const K: usize = 4;
     let n = b.len();
     let (a, dist) = (&a[..n], &dist[..n]);
-    if n < 8 * K {
+    if n < 2 * K {
         let mut m = start;
         for ((bb, &x), &dd) in b.iter_mut().zip(a).zip(dist) {
             m = fmin(m, x);
@@ -325,43 +343,90 @@ fn prefix_min(a: &[f64], b: &mut [f64], dist: &[f64], start: f64) -> f64 {
         }
         return m;
     }
-    let c = n / K;
-    let inf = f64::INFINITY;
-    let mut m = [inf; K];
-    m[0] = start;
-    {
-        let ac: [&[f64]; K] = std::array::from_fn(|k| &a[k * c..(k + 1) * c]);
-        let mut chunks = b[..K * c].chunks_exact_mut(c);
-        let bc: [&mut [f64]; K] = std::array::from_fn(|_| chunks.next().expect("K chunks"));
-        for i in 0..c {
-            for k in 0..K {
-                m[k] = fmin(m[k], ac[k][i]);
-                bc[k][i] = m[k];
-            }
+    // per lane `l`, the minimum up to frame `f + l` of the block at `f`
+    let mut low = [start; K];
+    let mut m = start;
+    for (l, v) in low.iter_mut().enumerate() {
+        m = fmin(m, a[l]);
+        *v = m;
+        b[l] = m + dist[l];
+    }
+    let blocks = n / K;
+    low = prefix_blocks(a, b, dist, low, blocks);
+    let mut m = low[K - 1];
+    for f in blocks * K..n {
+        m = fmin(m, a[f]);
+        b[f] = m + dist[f];
+    }
+    m
+}
+
+/// The blocks `1..blocks` of [`prefix_min`] (four frames each) from `low`, the minima of
+/// block 0's lanes; returns those of the last block.
+#[inline(always)]
+fn prefix_blocks(a: &[f64], b: &mut [f64], dist: &[f64], low: [f64; 4], blocks: usize) -> [f64; 4] {
+    assert!(blocks * 4 <= a.len().min(b.len()).min(dist.len()));
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked on the line above); the blocks lie within
+        // the three slices (asserted above) and each block reads `a` from 3 frames before it,
+        // at frame 1 at the least.
+        return unsafe { prefix_blocks_avx2(a, b, dist, low, blocks) };
+    }
+    prefix_blocks_portable(a, b, dist, low, blocks)
+}
+
+/// [`prefix_blocks`] in AVX registers (the compiler keeps the portable loop's lanes scalar):
+/// `_mm256_min_pd(p, q)` is [`fmin`]`(p, q)` lane by lane, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn prefix_blocks_avx2(
+    a: &[f64],
+    b: &mut [f64],
+    dist: &[f64],
+    low: [f64; 4],
+    blocks: usize,
+) -> [f64; 4] {
+    use std::arch::x86_64::*;
+    let mut lo = _mm256_loadu_pd(low.as_ptr());
+    for q in 1..blocks {
+        let p = a.as_ptr().add(4 * q);
+        let w = _mm256_min_pd(
+            _mm256_min_pd(_mm256_loadu_pd(p), _mm256_loadu_pd(p.sub(1))),
+            _mm256_min_pd(_mm256_loadu_pd(p.sub(2)), _mm256_loadu_pd(p.sub(3))),
+        );
+        lo = _mm256_min_pd(lo, w);
+        let d = _mm256_loadu_pd(dist.as_ptr().add(4 * q));
+        _mm256_storeu_pd(b.as_mut_ptr().add(4 * q), _mm256_add_pd(lo, d));
+    }
+    let mut out = [0.0; 4];
+    _mm256_storeu_pd(out.as_mut_ptr(), lo);
+    out
+}
+
+#[inline(always)]
+fn prefix_blocks_portable(
+    a: &[f64],
+    b: &mut [f64],
+    dist: &[f64],
+    mut low: [f64; 4],
+    blocks: usize,
+) -> [f64; 4] {
+    const K: usize = 4;
+    for q in 1..blocks {
+        let f = q * K;
+        // the frames f.., f-1.., f-2.., f-3.. of the block's lanes
+        let s: [&[f64; K]; K] =
+            std::array::from_fn(|j| a[f - j..f - j + K].try_into().expect("K frames"));
+        let out: &mut [f64; K] = (&mut b[f..f + K]).try_into().expect("K frames");
+        let dd: &[f64; K] = dist[f..f + K].try_into().expect("K frames");
+        for l in 0..K {
+            let w = fmin(fmin(s[0][l], s[1][l]), fmin(s[2][l], s[3][l]));
+            low[l] = fmin(low[l], w);
+            out[l] = low[l] + dd[l];
         }
     }
-    // the last chunk runs on to the end
-    for (bb, &x) in b[K * c..].iter_mut().zip(&a[K * c..]) {
-        m[K - 1] = fmin(m[K - 1], x);
-        *bb = m[K - 1];
-    }
-    // chunk k: the minimum of the chunks before it, then the distances
-    let mut carry = inf;
-    for k in 0..K {
-        let hi = if k + 1 == K { n } else { (k + 1) * c };
-        let (bk, dk) = (&mut b[k * c..hi], &dist[k * c..hi]);
-        if k == 0 {
-            for (bb, &dd) in bk.iter_mut().zip(dk) {
-                *bb += dd;
-            }
-        } else {
-            for (bb, &dd) in bk.iter_mut().zip(dk) {
-                *bb = fmin(*bb, carry) + dd;
-            }
-        }
-        carry = fmin(carry, m[k]);
-    }
-    carry
+    low
 }
 
 /// Scratch buffers of the wide windows (twice a template's length).
@@ -425,15 +490,15 @@ fn back_step_wide(rev: &[f64], out: &mut [f64], dist: &[f64], jmax: usize, sc: &
 }
 
 /// `b[i] = min(a[i..]) + dist[i]` for every `i` (the three of one length): [`prefix_min`]
-/// run from the end, with four interleaved scans where the row is long enough (a chain of
-/// dependent minima otherwise); the minimum is exact in any order, so the same bits as the
-/// plain loop.
+/// run from the end, four frames at a time (the minimum from frame `i` is the minimum from
+/// `i + 4` and of the window `a[i..i + 4]`); the minimum is exact in any order, so the same
+/// bits as the plain loop.
 fn suffix_min(a: &[f64], b: &mut [f64], dist: &[f64]) {
     const K: usize = 4;
     let n = b.len();
     let (a, dist) = (&a[..n], &dist[..n]);
     let inf = f64::INFINITY;
-    if n < 8 * K {
+    if n < 2 * K {
         let mut m = inf;
         for i in (0..n).rev() {
             m = fmin(m, a[i]);
@@ -441,37 +506,100 @@ fn suffix_min(a: &[f64], b: &mut [f64], dist: &[f64]) {
         }
         return;
     }
-    // chunk k is [r + k c, r + (k + 1) c), the first also takes the r = n - K c before it
-    let c = n / K;
-    let r = n - K * c;
-    let mut m = [inf; K];
-    for i in (0..c).rev() {
-        for (k, mk) in m.iter_mut().enumerate() {
-            let at = r + k * c + i;
-            *mk = fmin(*mk, a[at]);
-            b[at] = *mk;
+    // per lane `l`, the minimum from frame `i + l` of the block at `i` (the last block first)
+    let last = n - K;
+    let mut high = [inf; K];
+    let mut m = inf;
+    for l in (0..K).rev() {
+        m = fmin(m, a[last + l]);
+        high[l] = m;
+        b[last + l] = m + dist[last + l];
+    }
+    let blocks = n / K;
+    high = suffix_blocks(a, b, dist, high, blocks);
+    let mut m = high[0];
+    for i in (0..n - blocks * K).rev() {
+        m = fmin(m, a[i]);
+        b[i] = m + dist[i];
+    }
+}
+
+/// The blocks `1..blocks` of [`suffix_min`] counted from the end (block `q` at
+/// `n - 4 (q + 1)`, `n` the length of the three) from `high`, the minima of the last
+/// block's lanes; returns those of the block nearest the start.
+#[inline(always)]
+fn suffix_blocks(
+    a: &[f64],
+    b: &mut [f64],
+    dist: &[f64],
+    high: [f64; 4],
+    blocks: usize,
+) -> [f64; 4] {
+    let n = b.len();
+    assert!(a.len() == n && dist.len() == n && blocks * 4 <= n);
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked on the line above); the blocks lie within
+        // the three slices of length `n` (asserted above) and each block reads `a` up to 3
+        // frames after it, at frame `n - 2` at the most.
+        return unsafe { suffix_blocks_avx2(a, b, dist, high, blocks) };
+    }
+    suffix_blocks_portable(a, b, dist, high, blocks)
+}
+
+/// [`suffix_blocks`] in AVX registers, as [`prefix_blocks_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn suffix_blocks_avx2(
+    a: &[f64],
+    b: &mut [f64],
+    dist: &[f64],
+    high: [f64; 4],
+    blocks: usize,
+) -> [f64; 4] {
+    use std::arch::x86_64::*;
+    let n = b.len();
+    let mut hi = _mm256_loadu_pd(high.as_ptr());
+    for q in 1..blocks {
+        let at = n - 4 * (q + 1);
+        let p = a.as_ptr().add(at);
+        let w = _mm256_min_pd(
+            _mm256_min_pd(_mm256_loadu_pd(p), _mm256_loadu_pd(p.add(1))),
+            _mm256_min_pd(_mm256_loadu_pd(p.add(2)), _mm256_loadu_pd(p.add(3))),
+        );
+        hi = _mm256_min_pd(hi, w);
+        let d = _mm256_loadu_pd(dist.as_ptr().add(at));
+        _mm256_storeu_pd(b.as_mut_ptr().add(at), _mm256_add_pd(hi, d));
+    }
+    let mut out = [0.0; 4];
+    _mm256_storeu_pd(out.as_mut_ptr(), hi);
+    out
+}
+
+#[inline(always)]
+fn suffix_blocks_portable(
+    a: &[f64],
+    b: &mut [f64],
+    dist: &[f64],
+    mut high: [f64; 4],
+    blocks: usize,
+) -> [f64; 4] {
+    const K: usize = 4;
+    let n = b.len();
+    for q in 1..blocks {
+        let at = n - K * (q + 1);
+        // the frames i.., i+1.., i+2.., i+3.. of the block's lanes
+        let s: [&[f64; K]; K] =
+            std::array::from_fn(|j| a[at + j..at + j + K].try_into().expect("K frames"));
+        let out: &mut [f64; K] = (&mut b[at..at + K]).try_into().expect("K frames");
+        let dd: &[f64; K] = dist[at..at + K].try_into().expect("K frames");
+        for l in 0..K {
+            let w = fmin(fmin(s[0][l], s[1][l]), fmin(s[2][l], s[3][l]));
+            high[l] = fmin(high[l], w);
+            out[l] = high[l] + dd[l];
         }
     }
-    for at in (0..r).rev() {
-        m[0] = fmin(m[0], a[at]);
-        b[at] = m[0];
-    }
-    // chunk k: the minimum of the chunks after it, then the distances
-    let mut carry = inf;
-    for k in (0..K).rev() {
-        let (lo, hi) = (if k == 0 { 0 } else { r + k * c }, r + (k + 1) * c);
-        let (bk, dk) = (&mut b[lo..hi], &dist[lo..hi]);
-        if k + 1 == K {
-            for (bb, &dd) in bk.iter_mut().zip(dk) {
-                *bb += dd;
-            }
-        } else {
-            for (bb, &dd) in bk.iter_mut().zip(dk) {
-                *bb = fmin(*bb, carry) + dd;
-            }
-        }
-        carry = fmin(carry, m[k]);
-    }
+    high
 }
 
 /// A chain's segments: (template, start, stop, cost).
@@ -864,8 +992,47 @@ impl Chain {
     /// rounding, is taken. Otherwise costs are non-negative, so the search stops once the
     /// cheapest frame plus `lower(a)` (a lower bound of `before` at and below `a`) costs
     /// more than the best start found.
+    ///
+    /// On x86-64 CPUs with AVX2 compiled a second time for 4-lane vectors, as
+    /// [`Chain::forward`]: the same operations, the same result.
     #[allow(clippy::too_many_arguments)]
     fn start_of(
+        &self,
+        xs: &[f64],
+        d: usize,
+        j: usize,
+        last: usize,
+        target: f64,
+        before: &dyn Fn(usize) -> f64,
+        lower: &dyn Fn(usize) -> f64,
+    ) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.start_of_avx2(xs, d, j, last, target, before, lower) };
+        }
+        self.start_of_portable(xs, d, j, last, target, before, lower)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn start_of_avx2(
+        &self,
+        xs: &[f64],
+        d: usize,
+        j: usize,
+        last: usize,
+        target: f64,
+        before: &dyn Fn(usize) -> f64,
+        lower: &dyn Fn(usize) -> f64,
+    ) -> usize {
+        self.start_of_portable(xs, d, j, last, target, before, lower)
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn start_of_portable(
         &self,
         xs: &[f64],
         d: usize,
@@ -908,7 +1075,7 @@ impl Chain {
             if total <= best {
                 (best, start) = (total, a);
             }
-            let cheapest = rev[..len].iter().fold(inf, |m, &c| m.min(c));
+            let cheapest = least(&rev[..len]);
             if a > 0 && cheapest + lower(a) >= best {
                 break;
             }
@@ -1236,6 +1403,53 @@ mod tests {
                 .map(|i| a[i..].iter().fold(f64::INFINITY, |m, &v| fmin(m, v)) + dist[i])
                 .collect();
             assert_eq!(bits(&got), bits(&want), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn the_block_kernels_are_the_portable_ones() {
+        // the AVX2 kernels (where this CPU has them) against the portable loops
+        for n in [8, 9, 12, 13, 40, 257] {
+            let a = noise(n, n as u64 + 11);
+            let dist = noise(n, n as u64 + 12);
+            let (low, blocks) = ([0.3, 0.2, 0.25, 0.1], n / 4);
+            let (mut got, mut want) = (a.clone(), a.clone());
+            let l1 = prefix_blocks(&a, &mut got, &dist, low, blocks);
+            let l2 = prefix_blocks_portable(&a, &mut want, &dist, low, blocks);
+            assert_eq!(
+                (bits(&got), bits(&l1)),
+                (bits(&want), bits(&l2)),
+                "prefix n = {n}"
+            );
+            let h1 = suffix_blocks(&a, &mut got, &dist, low, blocks);
+            let h2 = suffix_blocks_portable(&a, &mut want, &dist, low, blocks);
+            assert_eq!(
+                (bits(&got), bits(&h1)),
+                (bits(&want), bits(&h2)),
+                "suffix n = {n}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_prefix_minimum_is_its_definition() {
+        // every length about the four-frame blocks, a start above, among and below the
+        // values, and a row falling to its minimum late (the carry crosses many blocks)
+        for n in 0..140 {
+            let mut a = noise(n, n as u64 + 5);
+            if n % 3 == 0 && n > 0 {
+                a[n - 1] = -1.0;
+            }
+            let dist = noise(n, n as u64 + 77);
+            for start in [f64::INFINITY, 0.5, -2.0] {
+                let mut got = vec![f64::NAN; n];
+                let low = prefix_min(&a, &mut got, &dist, start);
+                let upto = |f: usize| a[..=f].iter().fold(start, |m, &v| fmin(m, v));
+                let want: Vec<f64> = (0..n).map(|f| upto(f) + dist[f]).collect();
+                assert_eq!(bits(&got), bits(&want), "n = {n}, start = {start}");
+                let all = a.iter().fold(start, |m, &v| fmin(m, v));
+                assert_eq!(low.to_bits(), all.to_bits(), "n = {n}, start = {start}");
+            }
         }
     }
 }
