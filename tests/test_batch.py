@@ -229,3 +229,43 @@ def test_cli_batch(data, tmp_path, capsys, client):
     assert cli.main(base[:1] + [str(tmp_path / "runs")] + base[1:] + ["--keep-going"]) == 1
     captured = capsys.readouterr()
     assert "1 failed" in captured.out and "zz.txt" in captured.err
+
+
+def test_batch_takes_the_warp_options(tmp_path, capsys):
+    """segment_many and `pfcs batch` pass order, max_advance and features to every
+    demonstration's pfcs.segment (the same segments as calling it), and a bad one fails the
+    batch before any demonstration is read."""
+    t = np.linspace(0, 1, 60)
+    right, up = np.c_[t, 0 * t], np.c_[1 + 0 * t, t]
+    fast = np.r_[np.c_[np.linspace(0, 1, 20), np.zeros(20)], up]  # right three times as fast
+    demos = {"a": fast, "b": fast + 5.0}
+    subs = {"right": right, "up": up}
+
+    def table(**kw):
+        result = segment_many(demos, subs, progress=False, **kw)
+        return [(r["demo"], r["name"], r["start"], r["stop"]) for r in result.to_records()]
+
+    def called(**kw):
+        return [(d, s.name, s.start, s.stop) for d, X in demos.items() for s in pfcs.segment(X, subs, **kw).segments]
+
+    for kw in ({}, {"max_advance": 2}, {"order": ["up", "right"]}, {"features": "raw"}):
+        assert table(**kw) == called(**kw), kw
+    assert table(max_advance=2) != table()  # the classic pattern cannot fit right three times as fast
+    assert table(order=["up", "right"]) == [("a", "up", 0, 80), ("b", "up", 0, 80)]
+    with pytest.raises(ValueError, match="not a sub-task"):
+        segment_many({"a": "no-such-file.txt"}, subs, order=["right", "cup"], progress=False)
+    with pytest.raises(ValueError, match="metric='warp' only"):
+        segment_many(demos, subs, metric="cos", max_advance=2, progress=False)
+    for name, X in demos.items():
+        np.savetxt(tmp_path / f"{name}.txt", X)
+    np.savetxt(tmp_path / "right.csv", right, delimiter=",")
+    np.savetxt(tmp_path / "up.csv", up, delimiter=",")
+    out = tmp_path / "t.json"
+    argv = ["batch", str(tmp_path / "*.txt"), "-s", f"right={tmp_path / 'right.csv'}",
+            "-s", f"up={tmp_path / 'up.csv'}", "--no-progress", "--out", str(out)]
+    assert cli.main(argv + ["--order", "up,right", "--max-advance", "inf"]) == 0
+    rows = json.loads(out.read_text())["segments"]
+    assert [(r["name"], r["start"], r["stop"]) for r in rows] == [("up", 0, 80)] * 2
+    capsys.readouterr()
+    assert cli.main(argv + ["--order", "right,cup"]) == 2
+    assert "not a sub-task" in capsys.readouterr().err

@@ -172,6 +172,7 @@ def _run_one(
     load_options: Mapping[str, Any],
     preprocess: Optional[Callable[[np.ndarray], np.ndarray]],
     keep_labels: bool,
+    warp_options: Optional[Mapping[str, Any]] = None,
 ) -> Dict[str, Any]:
     """Segment one demonstration; plain data out (picklable, no extension objects)."""
     start = time.perf_counter()
@@ -183,7 +184,7 @@ def _run_one(
         X = demo
     if preprocess is not None:
         X = _preprocessed(X, preprocess)
-    seg = segment(X, subtasks, metric=metric, mode=mode, method=method)
+    seg = segment(X, subtasks, metric=metric, mode=mode, method=method, **(warp_options or {}))
     seconds = time.perf_counter() - start
     dims = sum(np.shape(a)[1] for a in X.values()) if _is_channels(X) else X.shape[1]
     rows = [
@@ -492,6 +493,9 @@ def segment_many(
     on_error: str = "raise",
     keep_labels: bool = False,
     channels: Optional[Sequence[str]] = None,
+    order: Optional[Sequence[str]] = None,
+    max_advance: Any = None,
+    features: Optional[str] = None,
 ) -> BatchResult:
     """Segment many demonstrations with the same sub-tasks.
 
@@ -530,6 +534,9 @@ def segment_many(
         "gripper_log"]``, what ``pfcs segment`` uses by default for warp) and segment them
         together, as :func:`pfcs.segment` does with channels; `preprocess` then applies to
         each channel.
+    order, max_advance, features : optional
+        ``metric="warp"``: as for :func:`pfcs.segment`, the same for every demonstration
+        (checked once, before any demonstration is read).
 
     Returns
     -------
@@ -550,25 +557,47 @@ def segment_many(
     items = _demo_items(demos)
     subs = _subtask_dict(subtasks, load_options)
     names = tuple(subs)
+    warp_options = _warp_options(metric, mode, names, order=order, max_advance=max_advance, features=features)
     started = time.perf_counter()
     bar = _Progress(len(items), progress)
     try:
         if client is None:
-            results = _run_local(items, subs, metric, mode, method, load_options, preprocess, on_error, keep_labels, bar)
+            results = _run_local(items, subs, metric, mode, method, load_options, preprocess, on_error, keep_labels, bar,
+                                 warp_options)
             where = None
         else:
             results, where = _run_dask(client, items, subs, metric, mode, method, load_options, preprocess,
-                                       on_error, keep_labels, bar)
+                                       on_error, keep_labels, bar, warp_options)
     finally:
         bar.close()
     return BatchResult(names, metric, mode, method, tuple(results), time.perf_counter() - started, where)
 
 
-def _run_local(items, subs, metric, mode, method, load_options, preprocess, on_error, keep_labels, bar):
+def _warp_options(metric: str, mode: str, names: Tuple[str, ...], **given: Any) -> Dict[str, Any]:
+    """The warp's options that were given, checked as :func:`pfcs.segment` checks them (a
+    bad one fails the batch at once, not every demonstration in turn)."""
+    from .features import FEATURES
+    from .segment import _choice, _max_advance, _order_indices
+
+    options = {k: v for k, v in given.items() if v is not None}
+    if options and metric != "warp":
+        raise ValueError(f"{', '.join(options)} appl{'ies' if len(options) == 1 else 'y'} to metric='warp' only")
+    if "order" in options:
+        _order_indices(options["order"], names, mode)
+    if "max_advance" in options:
+        _max_advance(options["max_advance"])
+    if "features" in options:
+        _choice(options["features"], FEATURES, "features")
+    return options
+
+
+def _run_local(items, subs, metric, mode, method, load_options, preprocess, on_error, keep_labels, bar,
+               warp_options=None):
     results = []
     for name, demo in items:
         try:
-            results.append(_run_one(name, demo, subs, metric, mode, method, load_options, preprocess, keep_labels))
+            results.append(_run_one(name, demo, subs, metric, mode, method, load_options, preprocess, keep_labels,
+                                    warp_options))
         except Exception as exc:
             if on_error == "raise":
                 raise
@@ -593,7 +622,8 @@ def _sendable(name: str, demo: Any) -> np.ndarray:
     return np.ascontiguousarray(X)
 
 
-def _run_dask(client, items, subs, metric, mode, method, load_options, preprocess, on_error, keep_labels, bar):
+def _run_dask(client, items, subs, metric, mode, method, load_options, preprocess, on_error, keep_labels, bar,
+              warp_options=None):
     try:
         from distributed import Client, as_completed
     except ImportError as exc:
@@ -625,7 +655,7 @@ def _run_dask(client, items, subs, metric, mode, method, load_options, preproces
                     bar.update(name)
                     continue
             f = client.submit(_run_one, name, demo, sub_future, metric, mode, method, load_options, preprocess,
-                              keep_labels, pure=False, key=f"pfcs-segment-{len(futures)}-{abs(hash(name))}")
+                              keep_labels, warp_options, pure=False, key=f"pfcs-segment-{len(futures)}-{abs(hash(name))}")
             futures[f] = name
         done: Dict[str, Dict[str, Any]] = dict(failed)
         for f in as_completed(list(futures)):

@@ -264,6 +264,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         preprocess=None if smooth.kind == "none" else smooth,
         on_error="record" if args.keep_going else "raise",
         channels=None if multi is None else (args.channels or RECOMMENDED_CHANNELS),
+        order=args.order, max_advance=args.max_advance, features=args.features,
     )
     print(result)
     for name, err in result.errors.items():
@@ -377,6 +378,13 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--mode", choices=MODES + WARP_MODES, default=None,
                    help="warp: subset (default), once or repeat; the paper's metrics: fill (default) or gaps")
     b.add_argument("--method", choices=METHODS, default="auto", help="how curves are computed (default: auto)")
+    b.add_argument("--features", choices=FEATURES, default=None, help="metric warp: auto (default) or raw, as for pfcs segment")
+    b.add_argument("--order", type=_order_arg, default=None, metavar="A,B,...",
+                   help="metric warp, modes subset and once: the order the sub-tasks are performed in, the same in "
+                        "every demonstration (default: found per demonstration)")
+    b.add_argument("--max-advance", dest="max_advance", type=_max_advance_arg, default=None, metavar="N",
+                   help="metric warp: the most template frames one block may advance, a positive integer or inf, as "
+                        "for pfcs segment")
     b.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
     b.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
     b.add_argument("--channels", type=_channels_arg, default=None, metavar="C1,C2",
