@@ -2,6 +2,7 @@
 
     python research/generalisation.py handwriting [--seeds 2 3] [--words 40] [--mode once] [--breakdown]
     python research/generalisation.py strides     [--mode once]
+    python research/generalisation.py library     [--max-advance N] [--one]
 
 handwriting: LASA words of 3 shapes (pfcs.experiments.handwriting.speed_words with
 connecting strokes: every shape at its own speed, U(0.7, 1.4)), templates as recorded
@@ -15,11 +16,19 @@ the word's) apart from the others, and the same words with the writing order giv
 
 strides: the table-setting tasks with all four demonstrations per class, the default at
 every stride 2..40 against the automatic one; prints the strides more than 2 points away.
+
+library: a sub-task library with a template the task does not use, on the real recordings:
+each recording with one sub-task's samples (its gripper-derived ground truth) cut out, the
+positions after the cut moved back by the jump so the path stays continuous, segmented by
+the templates of all five classes (all demonstrations, or with --one every 97th choice of
+one per class). Prints per recording and cut class the accuracy over the samples left and
+(all demos) how many samples the cut class's templates took, which should be 0.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 
 import numpy as np
 
@@ -92,17 +101,58 @@ def strides(mode):
         print(f"{task}: automatic {auto:.1f}; strides 2..40 more than 2 points away: {off or 'none'}")
 
 
+def library(max_advance=None, one=False):
+    import itertools
+
+    from pfcs import evaluate, io
+    from pfcs.experiments import gripper_labels
+
+    data = io.load_table_setting()
+    truths = gripper_labels.all_truth(data)
+    chans = ("position", "gripper_log")
+    stems = {c: sorted(data.subtasks_of(c)) for c in data.classes}
+    kw = {} if max_advance is None else {"max_advance": max_advance}
+    every = [{c: [data.channels(s, chans) for s in stems[c]] for c in data.classes}]
+    if one:
+        every = [{c: data.channels(s, chans) for c, s in zip(data.classes, ch)}
+                 for ch in list(itertools.product(*[stems[c] for c in data.classes]))[::97]]
+    means = []
+    for task in sorted(truths):
+        demo, labels = data.channels(task, chans), truths[task].labels(data.classes)
+        row = []
+        for ci, c in enumerate(data.classes):
+            keep = labels != ci
+            cut = np.flatnonzero(~keep)
+            d = {k: v[keep].copy() for k, v in demo.items()}
+            if cut.size and 0 < cut[0] and cut[-1] + 1 < len(keep):
+                d["position"][cut[0]:] -= demo["position"][cut[-1] + 1] - demo["position"][cut[0] - 1]
+            accs, took = [], []
+            for subs in every:
+                seg = pfcs.segment(d, subs, **kw)
+                accs.append(100 * evaluate.accuracy(seg.labels, labels[keep], data.classes).overall)
+                took.append(int(np.sum(seg.labels == ci)))
+            means.append(np.mean(accs))
+            row.append(f"{c} {np.mean(accs):.1f}" + ("" if one else f" ({took[0]} taken)"))
+        print(f"{task} without: " + ", ".join(row), flush=True)
+    print(f"mean {np.mean(means):.1f} over {len(means)} cuts")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["handwriting", "strides"])
+    p.add_argument("what", choices=["handwriting", "strides", "library"])
     p.add_argument("--seeds", type=int, nargs="+", default=[2, 3])
     p.add_argument("--words", type=int, default=40)
     p.add_argument("--mode", default=None)
     p.add_argument("--breakdown", action="store_true",
                    help="handwriting: also words with / without Multi_Models shapes, and the order given")
+    p.add_argument("--max-advance", type=lambda v: math.inf if v == "inf" else int(v), default=None,
+                   help="library: max_advance for pfcs.segment (default: the default's)")
+    p.add_argument("--one", action="store_true", help="library: one demonstration per class (every 97th choice)")
     a = p.parse_args()
     if a.what == "handwriting":
         handwriting(a.seeds, a.words, a.mode, a.breakdown)
+    elif a.what == "library":
+        library(a.max_advance, a.one)
     else:
         strides(a.mode)
 
