@@ -352,81 +352,13 @@ fn prefix_min(a: &[f64], b: &mut [f64], dist: &[f64], start: f64) -> f64 {
         b[l] = m + dist[l];
     }
     let blocks = n / K;
-    low = prefix_blocks(a, b, dist, low, blocks);
+    low = running_blocks::<false>(a, b, dist, low, blocks);
     let mut m = low[K - 1];
     for f in blocks * K..n {
         m = fmin(m, a[f]);
         b[f] = m + dist[f];
     }
     m
-}
-
-/// The blocks `1..blocks` of [`prefix_min`] (four frames each) from `low`, the minima of
-/// block 0's lanes; returns those of the last block.
-#[inline(always)]
-fn prefix_blocks(a: &[f64], b: &mut [f64], dist: &[f64], low: [f64; 4], blocks: usize) -> [f64; 4] {
-    assert!(blocks * 4 <= a.len().min(b.len()).min(dist.len()));
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked on the line above); the blocks lie within
-        // the three slices (asserted above) and each block reads `a` from 3 frames before it,
-        // at frame 1 at the least.
-        return unsafe { prefix_blocks_avx2(a, b, dist, low, blocks) };
-    }
-    prefix_blocks_portable(a, b, dist, low, blocks)
-}
-
-/// [`prefix_blocks`] in AVX registers (the compiler keeps the portable loop's lanes scalar):
-/// `_mm256_min_pd(p, q)` is [`fmin`]`(p, q)` lane by lane, so the same bits.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn prefix_blocks_avx2(
-    a: &[f64],
-    b: &mut [f64],
-    dist: &[f64],
-    low: [f64; 4],
-    blocks: usize,
-) -> [f64; 4] {
-    use std::arch::x86_64::*;
-    let mut lo = _mm256_loadu_pd(low.as_ptr());
-    for q in 1..blocks {
-        let p = a.as_ptr().add(4 * q);
-        let w = _mm256_min_pd(
-            _mm256_min_pd(_mm256_loadu_pd(p), _mm256_loadu_pd(p.sub(1))),
-            _mm256_min_pd(_mm256_loadu_pd(p.sub(2)), _mm256_loadu_pd(p.sub(3))),
-        );
-        lo = _mm256_min_pd(lo, w);
-        let d = _mm256_loadu_pd(dist.as_ptr().add(4 * q));
-        _mm256_storeu_pd(b.as_mut_ptr().add(4 * q), _mm256_add_pd(lo, d));
-    }
-    let mut out = [0.0; 4];
-    _mm256_storeu_pd(out.as_mut_ptr(), lo);
-    out
-}
-
-#[inline(always)]
-fn prefix_blocks_portable(
-    a: &[f64],
-    b: &mut [f64],
-    dist: &[f64],
-    mut low: [f64; 4],
-    blocks: usize,
-) -> [f64; 4] {
-    const K: usize = 4;
-    for q in 1..blocks {
-        let f = q * K;
-        // the frames f.., f-1.., f-2.., f-3.. of the block's lanes
-        let s: [&[f64; K]; K] =
-            std::array::from_fn(|j| a[f - j..f - j + K].try_into().expect("K frames"));
-        let out: &mut [f64; K] = (&mut b[f..f + K]).try_into().expect("K frames");
-        let dd: &[f64; K] = dist[f..f + K].try_into().expect("K frames");
-        for l in 0..K {
-            let w = fmin(fmin(s[0][l], s[1][l]), fmin(s[2][l], s[3][l]));
-            low[l] = fmin(low[l], w);
-            out[l] = low[l] + dd[l];
-        }
-    }
-    low
 }
 
 /// Scratch buffers of the wide windows (twice a template's length).
@@ -516,7 +448,7 @@ fn suffix_min(a: &[f64], b: &mut [f64], dist: &[f64]) {
         b[last + l] = m + dist[last + l];
     }
     let blocks = n / K;
-    high = suffix_blocks(a, b, dist, high, blocks);
+    high = running_blocks::<true>(a, b, dist, high, blocks);
     let mut m = high[0];
     for i in (0..n - blocks * K).rev() {
         m = fmin(m, a[i]);
@@ -524,82 +456,101 @@ fn suffix_min(a: &[f64], b: &mut [f64], dist: &[f64]) {
     }
 }
 
-/// The blocks `1..blocks` of [`suffix_min`] counted from the end (block `q` at
-/// `n - 4 (q + 1)`, `n` the length of the three) from `high`, the minima of the last
-/// block's lanes; returns those of the block nearest the start.
+/// The blocks of four frames after the first of [`prefix_min`] (`BACK` false: block `q` at
+/// frame `4 q`) or of [`suffix_min`] (`BACK`: at `n - 4 (q + 1)`, `n` the length of the
+/// three), `q` in `1..blocks`: each lane takes the minimum of its window of four frames
+/// (back toward the first block) and of the lane's minimum a block before (`low`: the first
+/// block's), then its distance. Returns the last block's minima.
 #[inline(always)]
-fn suffix_blocks(
+fn running_blocks<const BACK: bool>(
     a: &[f64],
     b: &mut [f64],
     dist: &[f64],
-    high: [f64; 4],
+    low: [f64; 4],
     blocks: usize,
 ) -> [f64; 4] {
     let n = b.len();
-    assert!(a.len() == n && dist.len() == n && blocks * 4 <= n);
+    assert!(a.len() == n && dist.len() == n && (2..=n / 4).contains(&blocks));
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked on the line above); the blocks lie within
-        // the three slices of length `n` (asserted above) and each block reads `a` up to 3
-        // frames after it, at frame `n - 2` at the most.
-        return unsafe { suffix_blocks_avx2(a, b, dist, high, blocks) };
+        // SAFETY: the CPU supports AVX2 (checked on the line above); every block lies within
+        // the three slices of length `n` (asserted above) and its windows reach 3 frames
+        // toward the first block, which lies within them too.
+        return unsafe { running_blocks_avx2::<BACK>(a, b, dist, low, blocks) };
     }
-    suffix_blocks_portable(a, b, dist, high, blocks)
+    running_blocks_portable::<BACK>(a, b, dist, low, blocks)
 }
 
-/// [`suffix_blocks`] in AVX registers, as [`prefix_blocks_avx2`].
+/// Where block `q` of [`running_blocks`] starts.
+#[inline(always)]
+fn block_at<const BACK: bool>(n: usize, q: usize) -> usize {
+    if BACK {
+        n - 4 * (q + 1)
+    } else {
+        4 * q
+    }
+}
+
+/// [`running_blocks`] in AVX registers (the compiler keeps the portable loop's lanes
+/// scalar): `_mm256_min_pd(p, q)` is [`fmin`]`(p, q)` lane by lane, so the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn suffix_blocks_avx2(
+unsafe fn running_blocks_avx2<const BACK: bool>(
     a: &[f64],
     b: &mut [f64],
     dist: &[f64],
-    high: [f64; 4],
+    low: [f64; 4],
     blocks: usize,
 ) -> [f64; 4] {
     use std::arch::x86_64::*;
     let n = b.len();
-    let mut hi = _mm256_loadu_pd(high.as_ptr());
+    let toward: isize = if BACK { 1 } else { -1 };
+    let mut lo = _mm256_loadu_pd(low.as_ptr());
     for q in 1..blocks {
-        let at = n - 4 * (q + 1);
+        let at = block_at::<BACK>(n, q);
         let p = a.as_ptr().add(at);
         let w = _mm256_min_pd(
-            _mm256_min_pd(_mm256_loadu_pd(p), _mm256_loadu_pd(p.add(1))),
-            _mm256_min_pd(_mm256_loadu_pd(p.add(2)), _mm256_loadu_pd(p.add(3))),
+            _mm256_min_pd(_mm256_loadu_pd(p), _mm256_loadu_pd(p.offset(toward))),
+            _mm256_min_pd(
+                _mm256_loadu_pd(p.offset(2 * toward)),
+                _mm256_loadu_pd(p.offset(3 * toward)),
+            ),
         );
-        hi = _mm256_min_pd(hi, w);
+        lo = _mm256_min_pd(lo, w);
         let d = _mm256_loadu_pd(dist.as_ptr().add(at));
-        _mm256_storeu_pd(b.as_mut_ptr().add(at), _mm256_add_pd(hi, d));
+        _mm256_storeu_pd(b.as_mut_ptr().add(at), _mm256_add_pd(lo, d));
     }
     let mut out = [0.0; 4];
-    _mm256_storeu_pd(out.as_mut_ptr(), hi);
+    _mm256_storeu_pd(out.as_mut_ptr(), lo);
     out
 }
 
 #[inline(always)]
-fn suffix_blocks_portable(
+fn running_blocks_portable<const BACK: bool>(
     a: &[f64],
     b: &mut [f64],
     dist: &[f64],
-    mut high: [f64; 4],
+    mut low: [f64; 4],
     blocks: usize,
 ) -> [f64; 4] {
     const K: usize = 4;
     let n = b.len();
     for q in 1..blocks {
-        let at = n - K * (q + 1);
-        // the frames i.., i+1.., i+2.., i+3.. of the block's lanes
-        let s: [&[f64; K]; K] =
-            std::array::from_fn(|j| a[at + j..at + j + K].try_into().expect("K frames"));
+        let at = block_at::<BACK>(n, q);
+        // the block's frames, then shifted 1, 2, 3 frames toward the first block
+        let s: [&[f64; K]; K] = std::array::from_fn(|j| {
+            let from = if BACK { at + j } else { at - j };
+            a[from..from + K].try_into().expect("K frames")
+        });
         let out: &mut [f64; K] = (&mut b[at..at + K]).try_into().expect("K frames");
         let dd: &[f64; K] = dist[at..at + K].try_into().expect("K frames");
         for l in 0..K {
             let w = fmin(fmin(s[0][l], s[1][l]), fmin(s[2][l], s[3][l]));
-            high[l] = fmin(high[l], w);
-            out[l] = high[l] + dd[l];
+            low[l] = fmin(low[l], w);
+            out[l] = low[l] + dd[l];
         }
     }
-    high
+    low
 }
 
 /// A chain's segments: (template, start, stop, cost).
@@ -1414,15 +1365,15 @@ mod tests {
             let dist = noise(n, n as u64 + 12);
             let (low, blocks) = ([0.3, 0.2, 0.25, 0.1], n / 4);
             let (mut got, mut want) = (a.clone(), a.clone());
-            let l1 = prefix_blocks(&a, &mut got, &dist, low, blocks);
-            let l2 = prefix_blocks_portable(&a, &mut want, &dist, low, blocks);
+            let l1 = running_blocks::<false>(&a, &mut got, &dist, low, blocks);
+            let l2 = running_blocks_portable::<false>(&a, &mut want, &dist, low, blocks);
             assert_eq!(
                 (bits(&got), bits(&l1)),
                 (bits(&want), bits(&l2)),
                 "prefix n = {n}"
             );
-            let h1 = suffix_blocks(&a, &mut got, &dist, low, blocks);
-            let h2 = suffix_blocks_portable(&a, &mut want, &dist, low, blocks);
+            let h1 = running_blocks::<true>(&a, &mut got, &dist, low, blocks);
+            let h2 = running_blocks_portable::<true>(&a, &mut want, &dist, low, blocks);
             assert_eq!(
                 (bits(&got), bits(&h1)),
                 (bits(&want), bits(&h2)),
