@@ -7,9 +7,11 @@
 from ._pfcs import __version__
 from . import evaluate, io, preprocess
 from .batch import BatchResult, segment_many
+from .online import WarpStream
 from .segment import ALL_METRICS, METHODS, METRICS, MODES, WARP_MODES, Segment, Segmentation, labels, segment, similarity
 
 __all__ = [
+    "WarpStream",
     "BatchResult",
     "METHODS",
     "METRICS",

@@ -60,3 +60,25 @@ def warp(
     costs: bool = True,
     max_advance: Optional[int] = None,
 ) -> list[tuple[int, int, int, int, float, float]]: ...
+class WarpStream:
+    def __init__(
+        self,
+        templates: list[npt.NDArray[np.float64]],
+        classes: list[int],
+        names: Optional[list[str]] = None,
+        occurrence: str = "subset",
+        stride: int = 0,
+        order: Optional[list[int]] = None,
+        max_advance: Optional[int] = None,
+        features: str = "auto",
+        channels: Optional[list[tuple[int, int]]] = None,
+        max_delay: Optional[int] = None,
+    ) -> None: ...
+    def push(self, samples: npt.NDArray[np.float64]) -> list[tuple[int, int, int, int, float]]: ...
+    def finish(self) -> list[tuple[int, int, int, int, float]]: ...
+    @property
+    def dims(self) -> int: ...
+    @property
+    def stride(self) -> int: ...
+    @property
+    def samples_seen(self) -> int: ...

@@ -543,6 +543,118 @@ fn plan<'py>(
 }
 
 /// The compiled core of pfcs; use the `pfcs` package, not this module.
+/// A final segment of a stream: (class, template, start, stop, cost).
+type StreamRow = (usize, usize, usize, usize, f64);
+
+/// WarpStream(templates, classes, names=None, occurrence="subset", stride=0, order=None,
+///            max_advance=None, features="auto", channels=None, max_delay=None)
+///
+/// The warped chain online (`pfcs_core::WarpStream`): `push` rows as they arrive, receive
+/// each segment once it is final; `finish` ends the recording and returns the rest. The
+/// interpreter is released while a push computes.
+#[pyclass(module = "pfcs._pfcs")]
+struct WarpStream {
+    inner: pfcs_core::WarpStream,
+    names: Option<Vec<String>>,
+}
+
+#[pymethods]
+impl WarpStream {
+    #[new]
+    #[pyo3(signature = (templates, classes, names=None, occurrence="subset", stride=0, order=None,
+                        max_advance=None, features="auto", channels=None, max_delay=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        templates: Vec<PyReadonlyArray2<'_, f64>>,
+        classes: Vec<usize>,
+        names: Option<Vec<String>>,
+        occurrence: &str,
+        stride: usize,
+        order: Option<Vec<usize>>,
+        max_advance: Option<usize>,
+        features: &str,
+        channels: Option<Vec<(usize, usize)>>,
+        max_delay: Option<usize>,
+    ) -> PyResult<Self> {
+        let warper = Warper {
+            occurrence: parse::<Occurrence>(occurrence)?,
+            stride,
+            order,
+            runner_up: false,
+            max_advance: max_advance.unwrap_or(pfcs_core::AUTO_ADVANCE),
+            ..Warper::default()
+        };
+        let features = parse::<Features>(features)?;
+        let channels: Vec<_> = channels
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(a, b)| a..b)
+            .collect();
+        let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
+        let inner = py
+            .detach(|| {
+                pfcs_core::WarpStream::with_features(&warper, &ys, &classes, features, &channels)
+            })
+            .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?
+            .with_max_delay(max_delay);
+        Ok(WarpStream { inner, names })
+    }
+
+    /// push(samples) -> [(class, template, start, stop, cost)]: the rows of `samples` (n x
+    /// dims) in order; the segments that became final. On an error the rows before the bad
+    /// one are pushed.
+    fn push(
+        &mut self,
+        py: Python<'_>,
+        samples: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<Vec<StreamRow>> {
+        let x = samples.as_array();
+        let inner = &mut self.inner;
+        let segs = py.detach(|| inner.push_many(x));
+        self.rows(segs)
+    }
+
+    /// finish() -> [(class, template, start, stop, cost)]: ends the recording (the last
+    /// block, then every segment not yet emitted); the stream can then take a new one.
+    fn finish(&mut self, py: Python<'_>) -> PyResult<Vec<StreamRow>> {
+        let inner = &mut self.inner;
+        let segs = py.detach(|| inner.finish());
+        self.rows(segs)
+    }
+
+    /// The columns a pushed row must have.
+    #[getter]
+    fn dims(&self) -> usize {
+        self.inner.dims()
+    }
+
+    /// Samples per block.
+    #[getter]
+    fn stride(&self) -> usize {
+        self.inner.stride()
+    }
+
+    /// Samples pushed since creation or the last `finish`.
+    #[getter]
+    fn samples_seen(&self) -> usize {
+        self.inner.samples_seen()
+    }
+}
+
+impl WarpStream {
+    fn rows(
+        &self,
+        segs: pfcs_core::Result<Vec<pfcs_core::WarpSegment>>,
+    ) -> PyResult<Vec<StreamRow>> {
+        let segs = segs.map_err(|e| py_error(e, &|i| subtask_name(self.names.as_deref(), i)))?;
+        Ok(segs
+            .into_iter()
+            .map(|s| (s.class, s.template, s.start, s.stop, s.cost))
+            .collect())
+    }
+}
+
 #[pymodule]
 fn _pfcs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(similarity, m)?)?;
@@ -553,6 +665,7 @@ fn _pfcs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(invariant, m)?)?;
     m.add_function(wrap_pyfunction!(side_by_side, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_class::<WarpStream>()?;
     m.add("OCCURRENCES", Occurrence::NAMES.to_vec())?;
     m.add("METRICS", Metric::NAMES.to_vec())?;
     m.add("MODES", Mode::NAMES.to_vec())?;
