@@ -210,6 +210,16 @@ fn py_error(e: pfcs_core::Error, name: &dyn Fn(usize) -> String) -> PyErr {
     }
 }
 
+/// The channels' column ranges as Python passes them (`(start, stop)` pairs; None: one
+/// channel of every column, the core's empty list).
+fn column_ranges(channels: Option<Vec<(usize, usize)>>) -> Vec<std::ops::Range<usize>> {
+    channels
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(a, b)| a..b)
+        .collect()
+}
+
 /// How messages name sub-task `i`: by the caller's name, else by index.
 fn subtask_name(names: Option<&[String]>, i: usize) -> String {
     match names.and_then(|n| n.get(i)) {
@@ -404,11 +414,7 @@ fn warp<'py>(
         warper,
         vote,
         features: parse::<Features>(features)?,
-        channels: channels
-            .unwrap_or_default()
-            .into_iter()
-            .map(|(a, b)| a..b)
-            .collect(),
+        channels: column_ranges(channels),
     };
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
@@ -451,11 +457,7 @@ fn invariant<'py>(
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
     let d = x.ncols();
-    let groups: Vec<std::ops::Range<usize>> = channels
-        .unwrap_or_default()
-        .into_iter()
-        .map(|(a, b)| a..b)
-        .collect();
+    let groups = column_ranges(channels);
     if ys.iter().any(|y| y.ncols() != d) || groups.iter().any(|r| r.start >= r.end || r.end > d) {
         return Err(pyo3::exceptions::PyValueError::new_err(
             "invariant: every template needs the demonstration's columns, and every channel a \
@@ -586,11 +588,7 @@ impl WarpStream {
             ..Warper::default()
         };
         let features = parse::<Features>(features)?;
-        let channels: Vec<_> = channels
-            .unwrap_or_default()
-            .into_iter()
-            .map(|(a, b)| a..b)
-            .collect();
+        let channels = column_ranges(channels);
         let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
         let inner = py
             .detach(|| {
