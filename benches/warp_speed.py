@@ -3,6 +3,7 @@ than 3x the paper's COS"), and how warp scales with T.
 
     RAYON_NUM_THREADS=1 python benches/warp_speed.py            # table-setting, 64 choices
     RAYON_NUM_THREADS=1 python benches/warp_speed.py --scaling  # + generated T = 1e4 .. 1e6
+    RAYON_NUM_THREADS=1 python benches/warp_speed.py --stream   # + pfcs.WarpStream vs offline
 
 Table-setting: for 64 representative choices (every 16th of the 1024), interleaved repeat
 by repeat, the median time of one `pfcs.segment` call of:
@@ -102,6 +103,39 @@ def minor_faults(f, calls=50):
     return (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / calls
 
 
+def stream(n_every=64, chunk=100):
+    """pfcs.WarpStream over the table-setting recording (position + gripper_log, the order
+    known, pushed `chunk` samples at a time) against the offline call it equals
+    (`pfcs.segment(..., order=...)`), and the time per pushed chunk."""
+    ts = load_table_setting()
+    classes = ts.classes
+    stems = {c: sorted(ts.subtasks_of(c)) for c in classes}
+    chans = ("position", "gripper_log")
+    demo = ts.channels(TASK, chans)
+    subs_c = {s: ts.channels(s, chans) for s in ts.subtasks}
+    order = list(classes)  # the order the task is performed in
+    n = len(demo["position"])
+    pieces = [{k: v[a:a + chunk] for k, v in demo.items()} for a in range(0, n, chunk)]
+    rows = []
+    for ch in list(itertools.product(*(stems[c] for c in classes)))[::n_every]:
+        sub = {c: subs_c[s] for c, s in zip(classes, ch)}
+        offline = best_of(lambda: pfcs.segment(demo, sub, order=order), 5)
+        live = pfcs.WarpStream(sub, order=order)
+
+        def run():
+            for piece in pieces:
+                live.push(piece)
+            live.finish()
+
+        rows.append((offline, best_of(run, 5)))
+    a = np.array(rows)
+    med = np.median(a, axis=0)
+    print(f"stream, table-setting, {len(rows)} choices, {n} samples pushed {chunk} at a time (ms, medians of 5):")
+    print(f"  offline pfcs.segment(..., order=...)   {1e3 * med[0]:7.2f}")
+    print(f"  pfcs.WarpStream, the whole recording   {1e3 * med[1]:7.2f}   ratio to offline "
+          f"{np.median(a[:, 1] / a[:, 0]):.2f}; {1e6 * med[1] / len(pieces):.0f} us per push of {chunk}")
+
+
 def scaling():
     rng = np.random.default_rng(0)
     print("generated: d=3, M=5 sub-tasks of 2000 samples, warp once (auto stride) vs paper COS gaps (ms):")
@@ -117,8 +151,11 @@ def scaling():
 if __name__ == "__main__":
     p = argparse.ArgumentParser()
     p.add_argument("--scaling", action="store_true")
+    p.add_argument("--stream", action="store_true", help="also pfcs.WarpStream against the offline call")
     a = p.parse_args()
     table_setting()
+    if a.stream:
+        stream()
     if a.scaling:
         scaling()
     sys.exit(0)
