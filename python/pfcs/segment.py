@@ -482,6 +482,16 @@ def _order_indices(order, names: tuple[str, ...], mode: str) -> list[int]:
     return out
 
 
+def _stride(value: Any) -> int:
+    """``stride`` as the core takes it: 0 for None (the automatic rule), else a positive
+    integer."""
+    if value is None:
+        return 0
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"stride must be a positive integer (or None for the automatic rule), got {value!r}")
+    return int(value)
+
+
 def _max_advance(value: Any) -> Optional[int]:
     """``max_advance`` as the core takes it: None (the default: the core chooses), a positive
     integer, or the largest integer for ``math.inf``."""
@@ -498,14 +508,11 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, featu
           max_advance=None) -> Segmentation:
     """The core's ``WarpSegmenter``: the default features per channel, and with the order not
     given (up to 12 sub-tasks, not 'repeat') the majority order of three resolutions."""
-    if stride is None:
-        stride = 0
-    elif isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
-        raise ValueError(f"stride must be a positive integer (or None for the automatic rule), got {stride!r}")
+    stride = _stride(stride)
     if isinstance(order, str) and order != "exact":
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
     classes = None if order in (None, "exact") else _order_indices(order, names, mode)
-    rows = _pfcs.warp(x, ys, owner, messages, mode, int(stride), classes, runner_up=costs,
+    rows = _pfcs.warp(x, ys, owner, messages, mode, stride, classes, runner_up=costs,
                       features=features, channels=channels, vote=order is None, memory_limit=_memory_limit(),
                       costs=costs, max_advance=_max_advance(max_advance))
     labels = np.empty(len(x), dtype=np.int64)

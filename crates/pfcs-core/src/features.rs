@@ -396,19 +396,14 @@ impl Plan {
                     column.zip(changes).for_each(|(o, v)| *o = v);
                 }
                 Column::Held(g, factor) => {
-                    // the squared distances, then their roots in one contiguous pass (vector
-                    // lanes; a root per row in the row loop was its slowest step)
                     let rows = xs.chunks_exact(d).zip(&onsets);
-                    let mut held: Vec<f64> = rows
-                        .map(|(r, &b)| match b {
-                            AT_REST => 0.0,
-                            b => {
-                                let at = &xs[b * d..(b + 1) * d];
-                                squared(g.clone().map(|c| (sc(r[c]), sc(at[c]))))
-                            }
-                        })
-                        .collect();
-                    roots(&mut held, &onsets, *factor);
+                    let held = rows.map(|(r, &b)| match b {
+                        AT_REST => 0.0,
+                        b => {
+                            let at = &xs[b * d..(b + 1) * d];
+                            carried(g.clone().map(|c| (sc(r[c]), sc(at[c]))), *factor)
+                        }
+                    });
                     column.zip(held).for_each(|(o, v)| *o = v);
                 }
             }
@@ -495,37 +490,8 @@ fn change(x: f64, before: Option<f64>) -> f64 {
 /// differences, times `factor`.
 #[inline(always)]
 fn carried(pairs: impl Iterator<Item = (f64, f64)>, factor: f64) -> f64 {
-    squared(pairs).sqrt() * factor
-}
-
-/// The squared norm of [`carried`].
-#[inline(always)]
-fn squared(pairs: impl Iterator<Item = (f64, f64)>) -> f64 {
-    pairs.map(|(v, b)| (v - b) * (v - b)).sum()
-}
-
-/// [`carried`] of the squared norms `held` in place, 0 where a row is [`AT_REST`].
-fn roots(held: &mut [f64], onsets: &[usize], factor: f64) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked on the line above.
-        return unsafe { roots_avx2(held, onsets, factor) };
-    }
-    roots_portable(held, onsets, factor)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn roots_avx2(held: &mut [f64], onsets: &[usize], factor: f64) {
-    roots_portable(held, onsets, factor)
-}
-
-#[inline(always)]
-fn roots_portable(held: &mut [f64], onsets: &[usize], factor: f64) {
-    for (v, &b) in held.iter_mut().zip(onsets) {
-        let root = v.sqrt() * factor;
-        *v = if b == AT_REST { 0.0 } else { root };
-    }
+    let d2: f64 = pairs.map(|(v, b)| (v - b) * (v - b)).sum();
+    d2.sqrt() * factor
 }
 
 /// `v` divided by a column's scale (untouched where that is 1).

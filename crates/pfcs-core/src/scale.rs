@@ -131,56 +131,29 @@ impl Scaler {
 
 /// The largest `|value|` of the arrays' finite values (0 if none).
 pub(crate) fn largest_abs<'a>(arrays: impl IntoIterator<Item = ArrayView2<'a, f64>>) -> f64 {
+    // branch-free and in 8 independent lanes, so that it vectorises over contiguous memory
+    // (the maximum is exact in any order)
+    let finite_abs = |v: f64| if v.is_finite() { v.abs() } else { 0.0 };
+    let of_slice = |m: f64, xs: &[f64]| {
+        let mut lanes = [m; 8];
+        let chunks = xs.chunks_exact(8);
+        let rest = chunks.remainder();
+        for c in chunks {
+            for (l, &v) in lanes.iter_mut().zip(c) {
+                // a plain comparison (one vector maximum): neither side can be NaN
+                let v = finite_abs(v);
+                *l = if v > *l { v } else { *l };
+            }
+        }
+        let m = rest.iter().fold(m, |m, &v| m.max(finite_abs(v)));
+        lanes.iter().fold(m, |a, &b| a.max(b))
+    };
     arrays
         .into_iter()
         .fold(0.0f64, |m, a| match a.as_slice_memory_order() {
-            Some(xs) => largest_of_slice(m, xs),
+            Some(xs) => of_slice(m, xs),
             None => a.iter().fold(m, |m, &v| m.max(finite_abs(v))),
         })
-}
-
-/// `|v|` where `v` is finite, else 0.
-#[inline(always)]
-fn finite_abs(v: f64) -> f64 {
-    if v.is_finite() {
-        v.abs()
-    } else {
-        0.0
-    }
-}
-
-/// The largest of `m` and the finite `|v|` of `xs`. Compiled for AVX2 too (twice the
-/// lanes; the maximum is exact in any order, so the same number).
-fn largest_of_slice(m: f64, xs: &[f64]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked on the line above.
-        return unsafe { largest_of_slice_avx2(m, xs) };
-    }
-    largest_of_slice_portable(m, xs)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn largest_of_slice_avx2(m: f64, xs: &[f64]) -> f64 {
-    largest_of_slice_portable(m, xs)
-}
-
-/// Branch-free and in 8 independent lanes, so that it vectorises over contiguous memory.
-#[inline(always)]
-fn largest_of_slice_portable(m: f64, xs: &[f64]) -> f64 {
-    let mut lanes = [m; 8];
-    let chunks = xs.chunks_exact(8);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for (l, &v) in lanes.iter_mut().zip(c) {
-            // a plain comparison (one vector maximum): neither side can be NaN
-            let v = finite_abs(v);
-            *l = if v > *l { v } else { *l };
-        }
-    }
-    let m = rest.iter().fold(m, |m, &v| m.max(finite_abs(v)));
-    lanes.iter().fold(m, |a, &b| a.max(b))
 }
 
 /// A row-major copy of `a` times `2^k` (exact for the finite values this is used on:

@@ -351,10 +351,9 @@ fn prefix_min(a: &[f64], b: &mut [f64], dist: &[f64], start: f64) -> f64 {
         *v = m;
         b[l] = m + dist[l];
     }
-    let blocks = n / K;
-    low = running_blocks::<false>(a, b, dist, low, blocks);
+    low = running_blocks::<false>(a, b, dist, low);
     let mut m = low[K - 1];
-    for f in blocks * K..n {
+    for f in n - n % K..n {
         m = fmin(m, a[f]);
         b[f] = m + dist[f];
     }
@@ -447,10 +446,9 @@ fn suffix_min(a: &[f64], b: &mut [f64], dist: &[f64]) {
         high[l] = m;
         b[last + l] = m + dist[last + l];
     }
-    let blocks = n / K;
-    high = running_blocks::<true>(a, b, dist, high, blocks);
+    high = running_blocks::<true>(a, b, dist, high);
     let mut m = high[0];
-    for i in (0..n - blocks * K).rev() {
+    for i in (0..n % K).rev() {
         m = fmin(m, a[i]);
         b[i] = m + dist[i];
     }
@@ -458,7 +456,7 @@ fn suffix_min(a: &[f64], b: &mut [f64], dist: &[f64]) {
 
 /// The blocks of four frames after the first of [`prefix_min`] (`BACK` false: block `q` at
 /// frame `4 q`) or of [`suffix_min`] (`BACK`: at `n - 4 (q + 1)`, `n` the length of the
-/// three), `q` in `1..blocks`: each lane takes the minimum of its window of four frames
+/// three), `q` in `1..n / 4`: each lane takes the minimum of its window of four frames
 /// (back toward the first block) and of the lane's minimum a block before (`low`: the first
 /// block's), then its distance. Returns the last block's minima.
 #[inline(always)]
@@ -467,18 +465,17 @@ fn running_blocks<const BACK: bool>(
     b: &mut [f64],
     dist: &[f64],
     low: [f64; 4],
-    blocks: usize,
 ) -> [f64; 4] {
     let n = b.len();
-    assert!(a.len() == n && dist.len() == n && (2..=n / 4).contains(&blocks));
+    assert!(a.len() == n && dist.len() == n && n >= 8);
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked on the line above); every block lies within
         // the three slices of length `n` (asserted above) and its windows reach 3 frames
         // toward the first block, which lies within them too.
-        return unsafe { running_blocks_avx2::<BACK>(a, b, dist, low, blocks) };
+        return unsafe { running_blocks_avx2::<BACK>(a, b, dist, low) };
     }
-    running_blocks_portable::<BACK>(a, b, dist, low, blocks)
+    running_blocks_portable::<BACK>(a, b, dist, low)
 }
 
 /// Where block `q` of [`running_blocks`] starts.
@@ -500,13 +497,12 @@ unsafe fn running_blocks_avx2<const BACK: bool>(
     b: &mut [f64],
     dist: &[f64],
     low: [f64; 4],
-    blocks: usize,
 ) -> [f64; 4] {
     use std::arch::x86_64::*;
     let n = b.len();
     let toward: isize = if BACK { 1 } else { -1 };
     let mut lo = _mm256_loadu_pd(low.as_ptr());
-    for q in 1..blocks {
+    for q in 1..n / 4 {
         let at = block_at::<BACK>(n, q);
         let p = a.as_ptr().add(at);
         let w = _mm256_min_pd(
@@ -531,11 +527,10 @@ fn running_blocks_portable<const BACK: bool>(
     b: &mut [f64],
     dist: &[f64],
     mut low: [f64; 4],
-    blocks: usize,
 ) -> [f64; 4] {
     const K: usize = 4;
     let n = b.len();
-    for q in 1..blocks {
+    for q in 1..n / K {
         let at = block_at::<BACK>(n, q);
         // the block's frames, then shifted 1, 2, 3 frames toward the first block
         let s: [&[f64; K]; K] = std::array::from_fn(|j| {
@@ -943,47 +938,8 @@ impl Chain {
     /// rounding, is taken. Otherwise costs are non-negative, so the search stops once the
     /// cheapest frame plus `lower(a)` (a lower bound of `before` at and below `a`) costs
     /// more than the best start found.
-    ///
-    /// On x86-64 CPUs with AVX2 compiled a second time for 4-lane vectors, as
-    /// [`Chain::forward`]: the same operations, the same result.
     #[allow(clippy::too_many_arguments)]
     fn start_of(
-        &self,
-        xs: &[f64],
-        d: usize,
-        j: usize,
-        last: usize,
-        target: f64,
-        before: &dyn Fn(usize) -> f64,
-        lower: &dyn Fn(usize) -> f64,
-    ) -> usize {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked on the line above.
-            return unsafe { self.start_of_avx2(xs, d, j, last, target, before, lower) };
-        }
-        self.start_of_portable(xs, d, j, last, target, before, lower)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn start_of_avx2(
-        &self,
-        xs: &[f64],
-        d: usize,
-        j: usize,
-        last: usize,
-        target: f64,
-        before: &dyn Fn(usize) -> f64,
-        lower: &dyn Fn(usize) -> f64,
-    ) -> usize {
-        self.start_of_portable(xs, d, j, last, target, before, lower)
-    }
-
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn start_of_portable(
         &self,
         xs: &[f64],
         d: usize,
@@ -1363,17 +1319,17 @@ mod tests {
         for n in [8, 9, 12, 13, 40, 257] {
             let a = noise(n, n as u64 + 11);
             let dist = noise(n, n as u64 + 12);
-            let (low, blocks) = ([0.3, 0.2, 0.25, 0.1], n / 4);
+            let low = [0.3, 0.2, 0.25, 0.1];
             let (mut got, mut want) = (a.clone(), a.clone());
-            let l1 = running_blocks::<false>(&a, &mut got, &dist, low, blocks);
-            let l2 = running_blocks_portable::<false>(&a, &mut want, &dist, low, blocks);
+            let l1 = running_blocks::<false>(&a, &mut got, &dist, low);
+            let l2 = running_blocks_portable::<false>(&a, &mut want, &dist, low);
             assert_eq!(
                 (bits(&got), bits(&l1)),
                 (bits(&want), bits(&l2)),
                 "prefix n = {n}"
             );
-            let h1 = running_blocks::<true>(&a, &mut got, &dist, low, blocks);
-            let h2 = running_blocks_portable::<true>(&a, &mut want, &dist, low, blocks);
+            let h1 = running_blocks::<true>(&a, &mut got, &dist, low);
+            let h2 = running_blocks_portable::<true>(&a, &mut want, &dist, low);
             assert_eq!(
                 (bits(&got), bits(&h1)),
                 (bits(&want), bits(&h2)),
