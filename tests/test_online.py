@@ -116,6 +116,20 @@ def test_a_stream_refuses_bad_input_clearly():
         empty.finish()  # nothing pushed
 
 
+def test_a_stream_too_large_for_the_memory_is_refused(monkeypatch):
+    """The stream's cells are checked against the memory available before they are
+    allocated (MemoryError naming the bytes), as the offline warp's are."""
+    import pfcs.online
+
+    rng = np.random.default_rng(2)
+    X, subs = _strokes(rng)
+    monkeypatch.setattr(pfcs.online, "_memory_limit", lambda: 1000)
+    with pytest.raises(MemoryError, match="warping needs .* bytes"):
+        pfcs.WarpStream(subs, mode="repeat", stride=1)
+    monkeypatch.setattr(pfcs.online, "_memory_limit", lambda: 1 << 30)
+    assert pfcs.WarpStream(subs, mode="repeat", stride=1).stride == 1
+
+
 def test_channel_mappings_must_match_the_templates():
     t = np.linspace(0, 1, 50)[:, None]
     sub = {"position": np.c_[t, t], "gripper": np.r_[np.zeros(20), np.ones(10), np.zeros(20)][:, None]}

@@ -21,7 +21,7 @@ from typing import Any, List, Mapping, Optional, Sequence
 import numpy as np
 
 from . import _pfcs
-from .segment import Segment, _choice, _max_advance, _order_indices, _subtask_arrays, _template_names, as_matrix
+from .segment import Segment, _choice, _max_advance, _memory_limit, _order_indices, _stride, _subtask_arrays, _template_names, as_matrix
 
 __all__ = ["WarpStream"]
 
@@ -78,8 +78,6 @@ class WarpStream:
 
         mode = _choice("subset" if mode is None else mode, tuple(_pfcs.OCCURRENCES), "mode")
         features = _choice("auto" if features is None else features, FEATURES, "features")
-        if stride is not None and (isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1):
-            raise ValueError(f"stride must be a positive integer (or None for the automatic rule), got {stride!r}")
         if max_delay is not None and (
             isinstance(max_delay, bool) or not isinstance(max_delay, (int, np.integer)) or max_delay < 0
         ):
@@ -99,8 +97,9 @@ class WarpStream:
         self.names = names
         classes = None if order is None else _order_indices(order, names, mode)
         self._stream = _pfcs.WarpStream(
-            ys, owner, _template_names(names, owner, named), mode, int(stride or 0), classes,
+            ys, owner, _template_names(names, owner, named), mode, _stride(stride), classes,
             _max_advance(max_advance), features, groups, None if max_delay is None else int(max_delay),
+            _memory_limit(),
         )
 
     @property

@@ -354,6 +354,18 @@ impl WarpStream {
             })
             .collect();
         let cells = offset;
+        // the cells' state (two rows each of costs, segment starts and record references),
+        // checked against the warper's memory limit before any of it is allocated, as the
+        // offline warp checks its working memory
+        let per_cell = 2 * (size_of::<f64>() + size_of::<usize>() + size_of::<u32>());
+        let bytes = cells as u128 * per_cell as u128;
+        let limit = warper
+            .memory_limit
+            .unwrap_or(isize::MAX as u128)
+            .min(isize::MAX as u128);
+        if bytes > limit {
+            return Err(Error::WarpTooLarge { bytes, limit });
+        }
         let dc = columns.len();
         let mut stream = WarpStream {
             d,

@@ -482,6 +482,28 @@ fn bad_input_is_an_error() {
     s.push(&[0.0, 1.0]).unwrap();
     assert!(s.finish().is_err()); // too short for the template
     assert_eq!(s.samples_seen(), 0);
+    // more cells than the memory limit allows: refused before they are allocated, with the
+    // bytes they would need (10 frames at stride 1: two costs, starts and references a cell)
+    let tight = Warper {
+        occurrence: Occurrence::Repeat,
+        stride: 1,
+        memory_limit: Some(100),
+        ..Default::default()
+    };
+    match WarpStream::new(&tight, &[a.view()], &[0]) {
+        Err(Error::WarpTooLarge { bytes, limit: 100 }) => {
+            assert_eq!(
+                bytes,
+                10 * 2 * (8 + std::mem::size_of::<usize>() as u128 + 4)
+            )
+        }
+        other => panic!("expected WarpTooLarge, got {:?}", other.map(|s| s.cells())),
+    }
+    let roomy = Warper {
+        memory_limit: Some(1 << 20),
+        ..tight
+    };
+    assert!(WarpStream::new(&roomy, &[a.view()], &[0]).is_ok());
 }
 
 /// The chain states of a warper's chain (for the fixed lag's bound on the live records).

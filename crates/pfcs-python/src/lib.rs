@@ -549,7 +549,8 @@ fn plan<'py>(
 type StreamRow = (usize, usize, usize, usize, f64);
 
 /// WarpStream(templates, classes, names=None, occurrence="subset", stride=0, order=None,
-///            max_advance=None, features="auto", channels=None, max_delay=None)
+///            max_advance=None, features="auto", channels=None, max_delay=None,
+///            memory_limit=None)
 ///
 /// The warped chain online (`pfcs_core::WarpStream`): `push` rows as they arrive, receive
 /// each segment once it is final; `finish` ends the recording and returns the rest. The
@@ -564,7 +565,8 @@ struct WarpStream {
 impl WarpStream {
     #[new]
     #[pyo3(signature = (templates, classes, names=None, occurrence="subset", stride=0, order=None,
-                        max_advance=None, features="auto", channels=None, max_delay=None))]
+                        max_advance=None, features="auto", channels=None, max_delay=None,
+                        memory_limit=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -578,12 +580,14 @@ impl WarpStream {
         features: &str,
         channels: Option<Vec<(usize, usize)>>,
         max_delay: Option<usize>,
+        memory_limit: Option<u128>,
     ) -> PyResult<Self> {
         let warper = Warper {
             occurrence: parse::<Occurrence>(occurrence)?,
             stride,
             order,
             runner_up: false,
+            memory_limit,
             max_advance: max_advance.unwrap_or(pfcs_core::AUTO_ADVANCE),
             ..Warper::default()
         };
