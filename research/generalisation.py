@@ -12,7 +12,8 @@ Prints the mean and minimum fraction of the shapes' samples labelled right (conn
 strokes are not scored). Seed 1 was used by earlier sessions to choose; 2 and 3 are held
 out. --breakdown also prints the words holding one of LASA's Multi_Models shapes (whose seven
 demonstrations follow two or three different paths, so a template may be another path than
-the word's) apart from the others, and the same words with the writing order given.
+the word's) apart from the others, and the same words with the writing order given, and the word's own templates alone (the
+class set known) with the order unknown, at the default's advance and the classic pattern.
 
 strides: the table-setting tasks with all four demonstrations per class, the default at
 every stride 2..40 against the automatic one; prints the strides more than 2 points away.
@@ -39,7 +40,7 @@ def handwriting(seeds, n_words, mode, breakdown=False):
     from pfcs.experiments.handwriting import shapes_right, unused_template_words
 
     for seed in seeds:
-        accs, given, multi, exact = [], [], [], []
+        accs, given, multi, exact, known = [], [], [], [], []
         for w, templates in unused_template_words(n_words, seed):
             kw = {} if mode is None else {"mode": mode}
             accs.append(shapes_right(w, pfcs.segment(w.demo, templates, **kw)))
@@ -52,6 +53,8 @@ def handwriting(seeds, n_words, mode, breakdown=False):
                 exact.append([shapes_right(w, pfcs.segment(w.demo, own, mode="once", order=list(w.classes),
                                                            max_advance=j))
                               for j in (None, 2)])
+                # the same with the order unknown: what is left once the class set is right
+                known.append([shapes_right(w, pfcs.segment(w.demo, own, mode="once", max_advance=j)) for j in (None, 2)])
         print(f"handwriting seed {seed}, {n_words} words, mode {mode or 'default'}: "
               f"mean {np.mean(accs):.4f} min {np.min(accs):.4f}")
         if breakdown:
@@ -63,6 +66,9 @@ def handwriting(seeds, n_words, mode, breakdown=False):
                       f"(order given: {g[sel].mean():.4f}; the word's own templates in its order, once: "
                       f"{e[sel, 0].mean():.4f}, with max_advance=2 {e[sel, 1].mean():.4f})")
             print(f"  with the writing order given (order=...): mean {g.mean():.4f} min {g.min():.4f}")
+            k = np.array(known)
+            print(f"  the word's own templates, order unknown, once: mean {k[:, 0].mean():.4f} "
+                  f"(min {k[:, 0].min():.4f}), with max_advance=2 {k[:, 1].mean():.4f} (min {k[:, 1].min():.4f})")
 
 
 def _path(w):

@@ -112,8 +112,12 @@ def test_a_stream_refuses_bad_input_clearly():
     with pytest.raises(ValueError, match="non-finite|NaN|inf"):
         pfcs.WarpStream({"right": np.array([[0.0, np.inf], [1.0, 0.0]])}, mode="repeat")
     empty = pfcs.WarpStream(subs, mode="repeat", max_advance=math.inf)
-    with pytest.raises(ValueError):
-        empty.finish()  # nothing pushed
+    with pytest.raises(ValueError, match="nothing was pushed"):
+        empty.finish()
+    empty.push(X[:5])
+    empty.finish()
+    with pytest.raises(ValueError, match="since the last finish"):
+        empty.finish()  # finished twice
 
 
 def test_a_stream_too_large_for_the_memory_is_refused(monkeypatch):

@@ -1,0 +1,211 @@
+"""A segment-level prototype of the warp chain, for trying occurrence rules the core's
+one-pass programme cannot express (2026-12-23; needs numba: ``pip install numba``).
+
+Every (start block, stop block) of the demonstration is costed per template by a plain
+time warp entered at the template's first frame and left from its last (the core's step
+pattern: stay, or advance 1..J frames a block, J=0 any number); a dynamic programme over
+(stop, classes used) then chains the occurrences, each class at most once (``subset``) or
+exactly once (``once``). On the default features at the automatic stride, with J=0, it
+reproduces ``pfcs.segment(..., order="exact")`` on the handwriting benchmark to the digit
+(0.9351 / 0.9404 / 0.9486 for seeds 1 / 2 / 3), so each rule below is judged against the
+programme it changes and nothing else.
+
+    python research/segment_chain.py handwriting [--seeds 1 2 3] [--rule R] [--own]
+    python research/segment_chain.py table       [--step 37] [--rule R]
+
+Rules (``--rule``): ``inf`` (the default's advance, J=0), ``2`` (the classic pattern),
+``moving`` (per template J = round(2 x frames / moving frames), at least 2: a template
+may be run through twice as fast where it moves and freely where it idles; a frame moves
+when its block-to-block change exceeds 0.1 of the template's largest), ``hold`` (``moving``,
+and a moving frame may not be held two blocks running), ``rmin=X`` (no occurrence shorter
+than X times its template), ``penalty=X`` (X times a template's typical cost added to each
+occurrence). ``--own`` gives each word only its own templates, with ``once``. The figures
+of every rule are in docs/beyond.md ("Handwriting with an unused template").
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import types
+
+import numba
+import numpy as np
+
+from pfcs import features as F
+
+
+def blocks(x, s):
+    """Block means of `s` rows, the last block shorter (as the core's ``block_mean``)."""
+    n = -(-len(x) // s)
+    cnt = np.full(n, float(s))
+    cnt[-1] = len(x) - (n - 1) * s
+    return np.add.reduceat(x, np.arange(0, len(x), s), axis=0) / cnt[:, None]
+
+
+@numba.njit(cache=True)
+def occurrence_costs(X, Y, J, idle, bounded_hold):
+    """cost[a, b]: template `Y` entered at frame 0 at block `a`, left from its last frame at
+    block `b` (inclusive); advances of 1..J frames (J <= 0: any); with `bounded_hold` a
+    frame that is not `idle` may not be held two blocks running."""
+    n, m = X.shape[0], Y.shape[0]
+    out = np.full((n, n), np.inf)
+    dist = np.empty((n, m))
+    for b in range(n):
+        for j in range(m):
+            acc = 0.0
+            for c in range(X.shape[1]):
+                d = X[b, c] - Y[j, c]
+                acc += d * d
+            dist[b, j] = acc
+    pa, ph, ca, ch = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for a in range(n):
+        pa[:] = np.inf
+        ph[:] = np.inf
+        pa[0] = dist[a, 0]
+        if m == 1:
+            out[a, a] = pa[0]
+        for b in range(a + 1, n):
+            run = np.inf
+            for j in range(m):
+                if J <= 0:
+                    if j > 0:
+                        run = min(run, pa[j - 1], ph[j - 1])
+                    best = run
+                else:
+                    best = np.inf
+                    for k in range(max(0, j - J), j):
+                        best = min(best, pa[k], ph[k])
+                ca[j] = best + dist[b, j]
+                h = pa[j]
+                if idle[j] or not bounded_hold:
+                    h = min(h, ph[j])
+                ch[j] = h + dist[b, j]
+            pa[:] = ca
+            ph[:] = ch
+            out[a, b] = min(pa[m - 1], ph[m - 1])
+    return out
+
+
+@numba.njit(cache=True)
+def chain(cost):
+    """best[b][mask]: blocks 0..b-1 explained, the classes of `mask` used once each."""
+    C, n, _ = cost.shape
+    best = np.full((n + 1, 1 << C), np.inf)
+    arg = np.full((n + 1, 1 << C, 2), -1, np.int64)
+    best[0, 0] = 0.0
+    for b in range(n):
+        for mask in range(1, 1 << C):
+            for c in range(C):
+                if (mask >> c) & 1:
+                    pm = mask ^ (1 << c)
+                    for a in range(b + 1):
+                        w = best[a, pm] + cost[c, a, b]
+                        if w < best[b + 1, mask]:
+                            best[b + 1, mask] = w
+                            arg[b + 1, mask, 0] = a
+                            arg[b + 1, mask, 1] = c
+    return best, arg
+
+
+def moving(pos, s, tol=0.1):
+    """Per frame of a template (blocks of `s`): does its position change by more than `tol`
+    of the template's largest block-to-block change?"""
+    p = blocks(pos, s)
+    v = np.linalg.norm(np.diff(p, axis=0, prepend=p[:1]), axis=1)
+    return v > tol * v.max()
+
+
+def segment(x, ys, positions, owner, C, s, rule="inf", mode="subset"):
+    """Labels per sample of the demonstration features `x`, templates `ys` (their raw
+    positions for the rules that look at motion), `owner[i]` the class of template i."""
+    X = blocks(x, s)
+    n = len(X)
+    cost = np.full((C, n, n), np.inf)
+    for y, p, o in zip(ys, positions, owner):
+        mv = moving(p, s)
+        J = {"inf": 0, "2": 2}.get(rule, max(2, int(round(2 * len(mv) / max(1, mv.sum())))))
+        if rule.startswith(("rmin", "penalty")):
+            J = 0
+        cc = occurrence_costs(X, blocks(y, s), J, ~mv, rule == "hold")
+        if rule.startswith("rmin="):
+            span = (np.arange(n)[None, :] - np.arange(n)[:, None] + 1) * s
+            cc[span < float(rule[5:]) * len(y)] = np.inf
+        cost[o] = np.minimum(cost[o], cc)
+    if rule.startswith("penalty="):
+        # a template's typical cost: the demonstration's mean squared feature norm per block
+        # times its mean template length in blocks
+        cost += float(rule[8:]) * np.mean(np.sum(X**2, 1)) * np.mean([len(y) for y in ys]) / s
+    best, arg = chain(cost)
+    fin = best[n].copy()
+    if mode == "once":
+        fin[:-1] = np.inf
+    mask, b = int(np.argmin(fin)), n
+    lab = np.zeros(len(x), int)
+    while b > 0:
+        a, c = arg[b, mask]
+        lab[a * s : b * s] = c
+        mask ^= 1 << c
+        b = a
+    return lab
+
+
+def handwriting(seeds, rule, own):
+    from pfcs.experiments.handwriting import shapes_right, unused_template_words
+
+    for seed in seeds:
+        acc = []
+        for w, t in unused_template_words(40, seed):
+            if own:
+                t = {k: t[k] for k in w.classes}
+            names = list(t)
+            ys = [t[k] for k in names]
+            x, fy, _ = F.invariant(w.demo, ys, [slice(0, 2)])
+            s = max(1, min(len(y) for y in ys) // 64)
+            lab = segment(x, fy, ys, range(len(names)), len(names), s, rule, "once" if own else "subset")
+            acc.append(shapes_right(w, types.SimpleNamespace(names=names, labels=lab)))
+        print(f"handwriting seed {seed}, rule {rule}{', own templates, once' if own else ''}: "
+              f"mean {np.mean(acc):.4f} min {np.min(acc):.3f}", flush=True)
+
+
+def table(step, rule):
+    from pfcs import evaluate, io
+    from pfcs.experiments import gripper_labels
+
+    data = io.load_table_setting()
+    truths = gripper_labels.all_truth(data)
+    classes = list(data.classes)
+    chans = ("position", "gripper_log")
+    subs = {c: [data.channels(s, chans) for s in sorted(data.subtasks_of(c))] for c in classes}
+    arr = lambda d: np.concatenate([d["gripper_log"], d["position"]], axis=1)  # noqa: E731 (sorted names)
+    choices = list(itertools.product(range(4), repeat=len(classes)))[::step]
+    for task in sorted(truths):
+        X, truth = arr(data.channels(task, chans)), truths[task].labels(data.classes)
+        accs = []
+        for ch in choices + [None]:
+            picked = [(c, k) for c in range(len(classes)) for k in range(4)] if ch is None else list(enumerate(ch))
+            ys = [arr(subs[classes[c]][k]) for c, k in picked]
+            x, fy, _ = F.invariant(X, ys, [slice(0, 1), slice(1, 4)])
+            s = max(1, min(len(y) for y in ys) // 64)
+            lab = segment(x, fy, [y[:, 1:] for y in ys], [c for c, _ in picked], len(classes), s, rule)
+            accs.append(100 * evaluate.accuracy(lab, truth, data.classes).overall)
+        print(f"{task} rule {rule}: one demo per class {np.mean(accs[:-1]):.1f} / min {np.min(accs[:-1]):.1f} "
+              f"({len(choices)} choices), all demos {accs[-1]:.1f}", flush=True)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("what", choices=("handwriting", "table"))
+    p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    p.add_argument("--rule", default="inf")
+    p.add_argument("--own", action="store_true")
+    p.add_argument("--step", type=int, default=37)
+    a = p.parse_args()
+    if a.what == "handwriting":
+        handwriting(a.seeds, a.rule, a.own)
+    else:
+        table(a.step, a.rule)
+
+
+if __name__ == "__main__":
+    main()
