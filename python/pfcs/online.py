@@ -144,11 +144,6 @@ class WarpStream:
         """End the recording: the segments not yet returned. The stream is then empty and
         takes the next recording from sample 0. With nothing pushed since the stream began
         or since the last finish there is no recording to end: ``ValueError``."""
-        if self._stream.samples_seen == 0:
-            raise ValueError(
-                "nothing was pushed since the stream began or since the last finish(): "
-                "push the recording's samples before finishing it"
-            )
         return self._segments(self._stream.finish())
 
     def _segments(self, rows: list) -> List[Segment]:

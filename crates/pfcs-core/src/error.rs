@@ -17,6 +17,8 @@ pub enum Input {
 pub enum Error {
     /// The demonstration has no samples.
     EmptyDemo,
+    /// A stream was finished with nothing pushed since it began or since its last finish.
+    NothingPushed,
     /// The arrays have zero columns.
     NoDimensions,
     /// The list of sub-tasks is empty.
@@ -138,6 +140,9 @@ impl Error {
                 "the demonstration is empty (0 samples); pass an array of shape (T, d) with T >= 1"
                     .into()
             }
+            Error::NothingPushed => "nothing was pushed since the stream began or since the last \
+                                     finish(): push the recording's samples before finishing it"
+                .into(),
             Error::NoDimensions => {
                 "the arrays have 0 dimensions (columns); pass shape (T, d) with d >= 1".into()
             }

@@ -604,7 +604,7 @@ impl WarpStream {
         }
         if self.samples == 0 {
             self.reset();
-            return Err(Error::EmptyDemo);
+            return Err(Error::NothingPushed);
         }
         let (mut best, cost) = self
             .accept

@@ -478,7 +478,7 @@ fn bad_input_is_an_error() {
         s.push(&[1.0, f64::NAN]),
         Err(Error::NonFinite { row: 0, col: 1, .. })
     ));
-    assert!(matches!(s.finish(), Err(Error::EmptyDemo)));
+    assert!(matches!(s.finish(), Err(Error::NothingPushed)));
     s.push(&[0.0, 1.0]).unwrap();
     assert!(s.finish().is_err()); // too short for the template
     assert_eq!(s.samples_seen(), 0);
