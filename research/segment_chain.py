@@ -116,6 +116,14 @@ def moving(pos, s, tol=0.1):
     return v > tol * v.max()
 
 
+def advance(rule, mv):
+    """The advance bound J of a template under `rule` (0: any number of frames a block);
+    `mv` its moving frames."""
+    if rule in ("moving", "hold"):
+        return max(2, int(round(2 * len(mv) / max(1, mv.sum()))))
+    return 2 if rule == "2" else 0
+
+
 def segment(x, ys, positions, owner, C, s, rule="inf", mode="subset"):
     """Labels per sample of the demonstration features `x`, templates `ys` (their raw
     positions for the rules that look at motion), `owner[i]` the class of template i."""
@@ -124,10 +132,7 @@ def segment(x, ys, positions, owner, C, s, rule="inf", mode="subset"):
     cost = np.full((C, n, n), np.inf)
     for y, p, o in zip(ys, positions, owner):
         mv = moving(p, s)
-        J = {"inf": 0, "2": 2}.get(rule, max(2, int(round(2 * len(mv) / max(1, mv.sum())))))
-        if rule.startswith(("rmin", "penalty")):
-            J = 0
-        cc = occurrence_costs(X, blocks(y, s), J, ~mv, rule == "hold")
+        cc = occurrence_costs(X, blocks(y, s), advance(rule, mv), ~mv, rule == "hold")
         if rule.startswith("rmin="):
             span = (np.arange(n)[None, :] - np.arange(n)[:, None] + 1) * s
             cc[span < float(rule[5:]) * len(y)] = np.inf
