@@ -1,6 +1,6 @@
 """Issue 16's measurements of the default method beyond the recording it was chosen on.
 
-    python research/generalisation.py handwriting [--seeds 2 3] [--words 40] [--mode once] [--breakdown]
+    python research/generalisation.py handwriting [--seeds 2 3] [--words 40] [--mode once] [--breakdown] [--paths any same]
     python research/generalisation.py strides     [--mode once]
     python research/generalisation.py library     [--max-advance N] [--one]
 
@@ -10,7 +10,10 @@ elsewhere on the page (another demonstration of each shape), plus one template o
 the word does not contain; `pfcs.segment(word, templates)` with its defaults (or --mode).
 Prints the mean and minimum fraction of the shapes' samples labelled right (connecting
 strokes are not scored). Seed 1 was used by earlier sessions to choose; 2 and 3 are held
-out. --breakdown also prints the words holding one of LASA's Multi_Models shapes (whose seven
+out. Each seed twice: templates any other demonstration of their shape (`--paths any`, the
+test as filed) and on the path the word draws (`same`: LASA's four Multi_Models shapes are
+drawn along two or three paths, pfcs.datasets.lasa_paths, and a template on another path is
+a recording of another motion). --breakdown also prints the words holding one of LASA's Multi_Models shapes (whose seven
 demonstrations follow two or three different paths, so a template may be another path than
 the word's) apart from the others, and the same words with the writing order given, and the word's own templates alone (the
 class set known) with the order unknown, at the default's advance and the classic pattern.
@@ -36,39 +39,46 @@ import numpy as np
 import pfcs
 
 
-def handwriting(seeds, n_words, mode, breakdown=False):
+def handwriting(seeds, n_words, mode, breakdown=False, paths=("any", "same")):
+    for p in paths:
+        for seed in seeds:
+            _handwriting(seed, n_words, mode, breakdown, p)
+
+
+def _handwriting(seed, n_words, mode, breakdown, paths):
     from pfcs.experiments.handwriting import shapes_right, unused_template_words
 
-    for seed in seeds:
-        accs, given, multi, exact, known = [], [], [], [], []
-        for w, templates in unused_template_words(n_words, seed):
-            kw = {} if mode is None else {"mode": mode}
-            accs.append(shapes_right(w, pfcs.segment(w.demo, templates, **kw)))
-            if breakdown:
-                given.append(shapes_right(w, pfcs.segment(w.demo, templates, order=list(w.classes), **kw)))
-                multi.append(_path(w))
-                # the word's own templates in the writing order, each exactly once: what is
-                # left once nothing is to be found, at any speed and with the classic pattern
-                own = {c: templates[c] for c in w.classes}
-                exact.append([shapes_right(w, pfcs.segment(w.demo, own, mode="once", order=list(w.classes),
-                                                           max_advance=j))
-                              for j in (None, 2)])
-                # the same with the order unknown: what is left once the class set is right
-                known.append([shapes_right(w, pfcs.segment(w.demo, own, mode="once", max_advance=j)) for j in (None, 2)])
-        print(f"handwriting seed {seed}, {n_words} words, mode {mode or 'default'}: "
-              f"mean {np.mean(accs):.4f} min {np.min(accs):.4f}")
+    accs, given, multi, exact, known = [], [], [], [], []
+    for w, templates in unused_template_words(n_words, seed, paths=paths):
+        kw = {} if mode is None else {"mode": mode}
+        accs.append(shapes_right(w, pfcs.segment(w.demo, templates, **kw)))
         if breakdown:
-            a, g, p, e = np.array(accs), np.array(given), np.array(multi), np.array(exact)
-            for what, k in (("no Multi_Models shape", 0), ("a Multi_Models shape, its template on the word's path", 1),
-                            ("a Multi_Models template on another path", 2)):
-                sel = p == k
-                print(f"  {sel.sum():2d} words with {what}: mean {a[sel].mean():.4f} "
-                      f"(order given: {g[sel].mean():.4f}; the word's own templates in its order, once: "
-                      f"{e[sel, 0].mean():.4f}, with max_advance=2 {e[sel, 1].mean():.4f})")
-            print(f"  with the writing order given (order=...): mean {g.mean():.4f} min {g.min():.4f}")
-            k = np.array(known)
-            print(f"  the word's own templates, order unknown, once: mean {k[:, 0].mean():.4f} "
-                  f"(min {k[:, 0].min():.4f}), with max_advance=2 {k[:, 1].mean():.4f} (min {k[:, 1].min():.4f})")
+            given.append(shapes_right(w, pfcs.segment(w.demo, templates, order=list(w.classes), **kw)))
+            multi.append(_path(w))
+            # the word's own templates in the writing order, each exactly once: what is
+            # left once nothing is to be found, at any speed and with the classic pattern
+            own = {c: templates[c] for c in w.classes}
+            exact.append([shapes_right(w, pfcs.segment(w.demo, own, mode="once", order=list(w.classes),
+                                                       max_advance=j))
+                          for j in (None, 2)])
+            # the same with the order unknown: what is left once the class set is right
+            known.append([shapes_right(w, pfcs.segment(w.demo, own, mode="once", max_advance=j)) for j in (None, 2)])
+    print(f"handwriting seed {seed}, {n_words} words, templates on {paths} path, mode {mode or 'default'}: "
+          f"mean {np.mean(accs):.4f} min {np.min(accs):.4f}")
+    if breakdown:
+        a, g, p, e = np.array(accs), np.array(given), np.array(multi), np.array(exact)
+        for what, k in (("no Multi_Models shape", 0), ("a Multi_Models shape, its template on the word's path", 1),
+                        ("a Multi_Models template on another path", 2)):
+            sel = p == k
+            if not sel.any():
+                continue
+            print(f"  {sel.sum():2d} words with {what}: mean {a[sel].mean():.4f} "
+                  f"(order given: {g[sel].mean():.4f}; the word's own templates in its order, once: "
+                  f"{e[sel, 0].mean():.4f}, with max_advance=2 {e[sel, 1].mean():.4f})")
+        print(f"  with the writing order given (order=...): mean {g.mean():.4f} min {g.min():.4f}")
+        k = np.array(known)
+        print(f"  the word's own templates, order unknown, once: mean {k[:, 0].mean():.4f} "
+              f"(min {k[:, 0].min():.4f}), with max_advance=2 {k[:, 1].mean():.4f} (min {k[:, 1].min():.4f})")
 
 
 def _path(w):
@@ -149,6 +159,9 @@ def main():
     p.add_argument("--seeds", type=int, nargs="+", default=[2, 3])
     p.add_argument("--words", type=int, default=40)
     p.add_argument("--mode", default=None)
+    p.add_argument("--paths", choices=["any", "same"], nargs="+", default=["any", "same"],
+                   help="handwriting: templates any other demonstration of their shape (the test as filed) "
+                        "and/or one on the path the word draws (pfcs.datasets.lasa_paths)")
     p.add_argument("--breakdown", action="store_true",
                    help="handwriting: also words with / without Multi_Models shapes, and the order given")
     p.add_argument("--max-advance", type=lambda v: math.inf if v == "inf" else int(v), default=None,
@@ -156,7 +169,7 @@ def main():
     p.add_argument("--one", action="store_true", help="library: one demonstration per class (every 97th choice)")
     a = p.parse_args()
     if a.what == "handwriting":
-        handwriting(a.seeds, a.words, a.mode, a.breakdown)
+        handwriting(a.seeds, a.words, a.mode, a.breakdown, a.paths)
     elif a.what == "library":
         library(a.max_advance, a.one)
     else:

@@ -10,7 +10,7 @@ reproduces ``pfcs.segment(..., order="exact")`` on the handwriting benchmark to 
 (0.9351 / 0.9404 / 0.9486 for seeds 1 / 2 / 3), so each rule below is judged against the
 programme it changes and nothing else.
 
-    python research/segment_chain.py handwriting [--seeds 1 2 3] [--rule R] [--own]
+    python research/segment_chain.py handwriting [--seeds 1 2 3] [--rule R] [--own] [--paths any|same]
     python research/segment_chain.py table       [--step 37] [--rule R]
 
 Rules (``--rule``): ``inf`` (the default's advance, J=0), ``2`` (the classic pattern),
@@ -155,12 +155,12 @@ def segment(x, ys, positions, owner, C, s, rule="inf", mode="subset"):
     return lab
 
 
-def handwriting(seeds, rule, own):
+def handwriting(seeds, rule, own, paths="any"):
     from pfcs.experiments.handwriting import shapes_right, unused_template_words
 
     for seed in seeds:
         acc = []
-        for w, t in unused_template_words(40, seed):
+        for w, t in unused_template_words(40, seed, paths=paths):
             if own:
                 t = {k: t[k] for k in w.classes}
             names = list(t)
@@ -169,7 +169,7 @@ def handwriting(seeds, rule, own):
             s = max(1, min(len(y) for y in ys) // 64)
             lab = segment(x, fy, ys, range(len(names)), len(names), s, rule, "once" if own else "subset")
             acc.append(shapes_right(w, types.SimpleNamespace(names=names, labels=lab)))
-        print(f"handwriting seed {seed}, rule {rule}{', own templates, once' if own else ''}: "
+        print(f"handwriting seed {seed}, templates on {paths} path, rule {rule}{', own templates, once' if own else ''}: "
               f"mean {np.mean(acc):.4f} min {np.min(acc):.3f}", flush=True)
 
 
@@ -204,10 +204,12 @@ def main():
     p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     p.add_argument("--rule", default="inf")
     p.add_argument("--own", action="store_true")
+    p.add_argument("--paths", choices=("any", "same"), default="any",
+                   help="handwriting: templates any other demonstration (the test as filed) or on the word's path")
     p.add_argument("--step", type=int, default=37)
     a = p.parse_args()
     if a.what == "handwriting":
-        handwriting(a.seeds, a.rule, a.own)
+        handwriting(a.seeds, a.rule, a.own, a.paths)
     else:
         table(a.step, a.rule)
 

@@ -30,6 +30,17 @@ def test_handwriting_recorded_elsewhere_with_an_unused_template():
     assert np.mean(default) >= np.mean(once) - 0.01
 
 
+def test_a_template_of_another_path_is_what_the_handwriting_test_loses():
+    """The same words with each Multi_Models template drawn from the path the word draws
+    (pfcs.datasets.lasa_paths): the default gains where a template was another motion."""
+    from pfcs.experiments.handwriting import shapes_right as _score, unused_template_words
+
+    acc = {p: np.mean([_score(w, pfcs.segment(w.demo, t)) for w, t in unused_template_words(12, 2, paths=p)])
+           for p in ("any", "same")}
+    assert acc["same"] > 0.98  # 0.989 (0.949 with any path)
+    assert acc["same"] > acc["any"] + 0.03
+
+
 @pytest.mark.requires_shared
 def test_the_order_does_not_flip_with_the_stride(shared_dir):
     from pfcs import evaluate, io

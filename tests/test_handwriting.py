@@ -10,7 +10,7 @@ import pytest
 
 import pfcs
 from pfcs import datasets
-from pfcs.datasets import LASA_SHAPES, Word, lasa_demos, lasa_shapes, make_word
+from pfcs.datasets import LASA_SHAPES, PATH_GAP, Word, lasa_demos, lasa_paths, lasa_shapes, make_word
 from pfcs.evaluate import accuracy, labels_from_segments
 from pfcs.experiments import handwriting
 from pfcs.experiments.handwriting import HandwritingResult, make_words, run
@@ -95,6 +95,55 @@ def test_loading_prints_nothing(capsys, fresh_package):
 
 
 # ----------------------------------------------------------------------------- words
+def test_paths_split_only_the_multi_models_shapes_by_where_they_start():
+    paths = {s: lasa_paths(s) for s in LASA_SHAPES}
+    split = {s: p for s, p in paths.items() if len(p) > 1}
+    assert split == {
+        "Multi_Models_1": ((0, 1, 2), (3, 4), (5, 6)),
+        "Multi_Models_2": ((0, 1, 2, 3), (4, 5, 6)),
+        "Multi_Models_3": ((0, 1, 2, 3), (4, 5, 6)),
+        "Multi_Models_4": ((0, 1, 2, 3), (4, 5, 6)),
+    }
+    for s, p in paths.items():
+        assert sorted(i for g in p for i in g) == list(range(7)), s
+        starts = np.array([d[0] for d in lasa_demos(s)])
+        for g in p:  # the threshold sits in a wide gap: far from both sides
+            for h in p:
+                if g != h:
+                    gap = min(np.linalg.norm(starts[i] - starts[j]) for i in g for j in h)
+                    assert gap > 1.5 * PATH_GAP, (s, g, h)
+            if len(g) > 1:
+                d = np.linalg.norm(starts[list(g)][:, None] - starts[list(g)][None], axis=2)
+                np.fill_diagonal(d, np.inf)
+                assert d.min(axis=1).max() < PATH_GAP / 2, (s, g)
+
+
+def test_same_path_templates_change_only_those_on_another_path():
+    from pfcs.experiments.handwriting import unused_template_words
+
+    anyp = unused_template_words(40, 2)
+    same = unused_template_words(40, 2, paths="same")
+    changed, words = 0, 0
+    for (w, t), (v, u) in zip(anyp, same):
+        words += v.template_demos != w.template_demos
+        np.testing.assert_array_equal(w.demo, v.demo)
+        assert list(t) == list(u)  # the same names in the same order, the unused shape too
+        for shape, drawn in zip(v.classes, v.word_demos):
+            path = next(g for g in lasa_paths(shape) if drawn in g)
+            assert v.template_demos[shape] in path and v.template_demos[shape] != drawn
+            np.testing.assert_array_equal(u[shape], lasa_demos(shape)[v.template_demos[shape]])
+            if w.template_demos[shape] in path:
+                assert v.template_demos[shape] == w.template_demos[shape]
+            else:
+                changed += 1
+        for k in set(t) - set(w.classes):
+            np.testing.assert_array_equal(t[k], u[k])
+    # seed 2: 10 words with a Multi_Models template on another path, one of them two
+    assert (words, changed) == (10, 11)
+    with pytest.raises(ValueError, match="'any' or 'same'"):
+        unused_template_words(1, 2, paths="other")
+
+
 def test_word_segments_are_contiguous_and_continuous():
     word = make_word(SHAPES3, np.random.default_rng(3))
     assert isinstance(word, Word)

@@ -594,20 +594,53 @@ def speed_words(
     return out
 
 
-def unused_template_words(n_words: int, seed: int) -> List[Tuple[Word, Dict[str, np.ndarray]]]:
+def unused_template_words(
+    n_words: int, seed: int, *, paths: str = "any"
+) -> List[Tuple[Word, Dict[str, np.ndarray]]]:
     """Issue 16's handwriting test: :func:`speed_words` with connecting strokes, each word's
     templates (other demonstrations, as recorded) plus one demonstration of a shape the word
     does not contain, drawn by ``numpy.random.default_rng(seed)`` (the shape, then which of
-    its demonstrations). Returns (word, templates) pairs."""
+    its demonstrations). Returns (word, templates) pairs.
+
+    ``paths="any"`` (the test as filed): a template is any other demonstration of its shape.
+    For LASA's ``Multi_Models`` shapes, drawn along two or three paths
+    (:func:`pfcs.datasets.lasa_paths`), it may then follow another path than the word draws,
+    i.e. be a recording of another motion. ``paths="same"``: such a template is drawn again,
+    by ``numpy.random.default_rng(3000 + seed)``, from the other demonstrations on the
+    word's path; everything else (the words, the other templates, the unused shape) is as
+    with ``"any"``.
+    """
+    from ..datasets import lasa_paths
+
+    if paths not in ("any", "same"):
+        raise ValueError(f"paths must be 'any' or 'same', got {paths!r}")
     rng = np.random.default_rng(seed)
+    prng = np.random.default_rng(3000 + int(seed))
     out = []
     for w in speed_words(n_words, seed=seed, connect=True):
+        if paths == "same":
+            w = _on_the_word_s_paths(w, prng, lasa_paths)
         templates = dict(w.templates)
         pool = [s for s in LASA_SHAPES if s not in templates]
         extra = pool[rng.integers(0, len(pool))]
         templates[extra] = lasa_demos(extra)[rng.integers(0, LASA_DEMOS_PER_SHAPE)]
         out.append((w, templates))
     return out
+
+
+def _on_the_word_s_paths(w: Word, rng: np.random.Generator, lasa_paths: Any) -> Word:
+    """`w` with every template that follows another path than the word's drawing of its
+    shape replaced by another demonstration on the word's path (kept where there is none)."""
+    import dataclasses
+
+    templates, demos = dict(w.templates), dict(w.template_demos)
+    for shape, drawn in zip(w.classes, w.word_demos):
+        path = next(p for p in lasa_paths(shape) if drawn in p)
+        others = [i for i in path if i != drawn]
+        if demos[shape] not in path and others:
+            demos[shape] = int(others[rng.integers(0, len(others))])
+            templates[shape] = lasa_demos(shape)[demos[shape]]
+    return dataclasses.replace(w, templates=templates, template_demos=demos)
 
 
 def shapes_right(word: Word, seg: Any) -> float:
