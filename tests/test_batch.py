@@ -236,10 +236,11 @@ def test_batch_takes_the_warp_options(tmp_path, capsys):
     demonstration's pfcs.segment (the same segments as calling it), and a bad one fails the
     batch before any demonstration is read."""
     t = np.linspace(0, 1, 60)
-    right, up = np.c_[t, 0 * t], np.c_[1 + 0 * t, t]
-    fast = np.r_[np.c_[np.linspace(0, 1, 20), np.zeros(20)], up]  # right three times as fast
+    up = np.c_[1 + 0 * t, t]
+    move = np.c_[np.linspace(0, 1, 20), np.zeros(20)]
+    fast = np.r_[move, up]  # right three times as fast as its template, which waits first
     demos = {"a": fast, "b": fast + 5.0}
-    subs = {"right": right, "up": up}
+    subs = {"right": np.r_[np.zeros((40, 2)), move], "up": up}
 
     def table(**kw):
         result = segment_many(demos, subs, progress=False, **kw)
@@ -250,7 +251,9 @@ def test_batch_takes_the_warp_options(tmp_path, capsys):
 
     for kw in ({}, {"max_advance": 2}, {"order": ["up", "right"]}, {"features": "raw"}):
         assert table(**kw) == called(**kw), kw
-    assert table(max_advance=2) != table()  # the classic pattern cannot fit right three times as fast
+    # the default's pace skips the template's wait; the classic pattern cannot fit it 3x as fast
+    assert table() == [("a", "right", 0, 20), ("a", "up", 20, 80), ("b", "right", 0, 20), ("b", "up", 20, 80)]
+    assert table(max_advance=2) != table()
     assert table(order=["up", "right"]) == [("a", "up", 0, 80), ("b", "up", 0, 80)]
     with pytest.raises(ValueError, match="not a sub-task"):
         segment_many({"a": "no-such-file.txt"}, subs, order=["right", "cup"], progress=False)
@@ -258,7 +261,7 @@ def test_batch_takes_the_warp_options(tmp_path, capsys):
         segment_many(demos, subs, metric="cos", max_advance=2, progress=False)
     for name, X in demos.items():
         np.savetxt(tmp_path / f"{name}.txt", X)
-    np.savetxt(tmp_path / "right.csv", right, delimiter=",")
+    np.savetxt(tmp_path / "right.csv", subs["right"], delimiter=",")
     np.savetxt(tmp_path / "up.csv", up, delimiter=",")
     out = tmp_path / "t.json"
     argv = ["batch", str(tmp_path / "*.txt"), "-s", f"right={tmp_path / 'right.csv'}",

@@ -212,13 +212,16 @@ def test_segment_fetch_h5_defaults_to_position_and_gripper_log(shared_dir, tmp_p
 
 def test_segment_takes_the_order_and_the_max_advance(tmp_path, capsys):
     """--order and --max-advance reach pfcs.segment: a sub-task performed three times as
-    fast as its template fits with the default's unbounded advances, not with the classic
-    step pattern (at most twice as fast); an order that puts it last leaves it out."""
+    fast as its template, which waits twice as long as it moves, fits with the default's
+    pace (a template runs through at most twice as fast as it moves, on average: 6x here)
+    and with unbounded advances, not with the classic step pattern (at most twice as fast);
+    an order that puts it last leaves it out."""
     t = np.linspace(0, 1, 60)
-    right, up = np.c_[t, 0 * t], np.c_[1 + 0 * t, t]
-    demo = np.r_[np.c_[np.linspace(0, 1, 20), np.zeros(20)], up]
+    up = np.c_[1 + 0 * t, t]
+    move = np.c_[np.linspace(0, 1, 20), np.zeros(20)]
+    demo = np.r_[move, up]
     np.savetxt(tmp_path / "demo.txt", demo)
-    np.savetxt(tmp_path / "right.txt", right)
+    np.savetxt(tmp_path / "right.txt", np.r_[np.zeros((40, 2)), move])
     np.savetxt(tmp_path / "up.txt", up)
     out = tmp_path / "r.json"
     argv = ["segment", str(tmp_path / "demo.txt"), "-s", f"right={tmp_path / 'right.txt'}",
@@ -229,7 +232,7 @@ def test_segment_takes_the_order_and_the_max_advance(tmp_path, capsys):
         return [(s["name"], s["start"], s["stop"]) for s in json.loads(out.read_text())["segments"]]
 
     assert runs([]) == runs(["--max-advance", "inf"]) == [("right", 0, 20), ("up", 20, 80)]
-    assert runs(["--max-advance", "2"]) == [("right", 0, 31), ("up", 31, 80)]
+    assert runs(["--max-advance", "2"]) == [("up", 0, 80)]
     assert runs(["--order", "up,right"]) == [("up", 0, 80)]
     assert runs(["--order", "right,up"]) == [("right", 0, 20), ("up", 20, 80)]
     capsys.readouterr()

@@ -12,22 +12,26 @@ import pfcs
 
 def test_handwriting_recorded_elsewhere_with_an_unused_template():
     """LASA words (speed changes, connecting strokes), templates as drawn elsewhere on the
-    page plus one shape the word lacks: the default (changes, each shape at most once)
-    against positions and against forcing every template in."""
+    page plus one shape the word lacks: the default (changes, each shape at most once, each
+    template at its own pace) against positions, against forcing every template in, and
+    against unbounded advances."""
+    import math
+
     from pfcs.experiments.handwriting import shapes_right as _score, unused_template_words
 
-    default, raw, once, once2 = [], [], [], []
-    for w, templates in unused_template_words(12, 2):
+    default, raw, once, unbounded = [], [], [], []
+    for w, templates in unused_template_words(12, 2, paths="same"):
         default.append(_score(w, pfcs.segment(w.demo, templates)))
         raw.append(_score(w, pfcs.segment(w.demo, templates, features="raw")))
         once.append(_score(w, pfcs.segment(w.demo, templates, mode="once")))
-        once2.append(_score(w, pfcs.segment(w.demo, templates, mode="once", max_advance=2)))
-    assert np.mean(default) > 0.94  # 0.944 over 40 words (research/generalisation.py)
+        unbounded.append(_score(w, pfcs.segment(w.demo, templates, max_advance=math.inf)))
+    assert np.mean(default) > 0.985  # 0.993 (0.9925 over 40 words, research/generalisation.py)
     assert np.mean(default) > np.mean(raw) + 0.3  # positions of templates drawn elsewhere
-    # the unused shape forced into the word: with the classic step pattern it takes samples
-    # of the word; with the default's unbounded advances it is run through in a few blocks
-    assert np.mean(default) > np.mean(once2) + 0.05
-    assert np.mean(default) >= np.mean(once) - 0.01
+    # the unused shape forced into the word takes samples of it: LASA shapes move
+    # throughout, so their pace is the classic pattern's, at most twice as fast
+    assert np.mean(default) > np.mean(once) + 0.1
+    # unbounded advances let the unused template be run through at a joint (0.989)
+    assert np.mean(default) > np.mean(unbounded)
 
 
 def test_a_template_of_another_path_is_what_the_handwriting_test_loses():

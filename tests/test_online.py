@@ -76,10 +76,12 @@ def test_max_delay_bounds_when_a_segment_comes():
     X, subs = _strokes(rng)
     stream = pfcs.WarpStream(subs, mode="repeat", max_delay=30)
     seen, late = 0, []
-    for piece in np.array_split(X, 64):
-        seen += len(piece)
-        late += [seen - s.stop for s in stream.push(piece)]
-    assert late and max(late) <= 30 + stream.stride - 1
+    for row in X:  # one sample at a time: a segment is seen as soon as it comes
+        seen += 1
+        late += [seen - s.stop for s in stream.push(row[None])]
+    # the default's pace (strokes move throughout: twice as fast at most) keeps rival
+    # hypotheses alive, so the lag decides them
+    assert late and max(late) == 30 + stream.stride - 1
     exact = pfcs.WarpStream(subs, mode="repeat", max_delay=len(X))  # nothing decided early
     assert _rows(_pushed(exact, X, rng, 5)) == _rows(pfcs.segment(X, subs, mode="repeat").segments)
 

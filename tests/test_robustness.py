@@ -323,7 +323,9 @@ API_CASES = [
     Case("option", "warp: a paper mode", lambda: warp(mode="fill"), ValueError, ["unknown mode", "'fill'", "once", "repeat"]),
     Case("option", "warp: stride 0", lambda: warp(stride=0), ValueError, ["stride", "positive integer"]),
     Case("option", "warp: stride for a paper metric", lambda: seg(stride=2), ValueError, ["stride", "warp"]),
-    Case("shape", "warp: demonstration too short for the sub-tasks", lambda: warp(X[:1]), ValueError, ["too short", "(1 sample)", "any faster", "first", "'subset', of at least one", "shorter sub-task"]),
+    # the default runs a sub-task that moves throughout at most twice as fast (its own pace)
+    Case("shape", "warp: demonstration too short for the sub-tasks", lambda: warp(X[:1]), ValueError, ["too short", "(1 sample)", "twice as fast", "'subset', of at least one", "shorter sub-task"]),
+    Case("shape", "warp: too short even at any speed", lambda: warp(X[:1], max_advance=float("inf")), ValueError, ["too short", "(1 sample)", "any faster", "first", "'subset', of at least one", "shorter sub-task"]),
     Case("shape", "warp: demonstration too short for the classic step pattern", lambda: warp(X[:20], max_advance=2), ValueError, ["too short", "twice as fast", "shorter sub-task"]),
     Case("shape", "warp once: demonstration too short for every sub-task", lambda: warp(X[:20], mode="once", max_advance=2), ValueError, ["too short", "of every sub-task together", "fewer sub-tasks", "'subset' or 'repeat'"]),
     Case("shape", "warp: 1-sample sub-task is fine", lambda: warp(X[:40], {"a": X[:1], "b": X[20:21]}, mode="repeat"), "ok", check=lambda r: r.labels.shape == (40,)),

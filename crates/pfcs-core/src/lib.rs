@@ -88,8 +88,8 @@ pub use segment::{result_bytes, segments, similarity, validate, Segment, Segment
 pub use side_by_side::side_by_side;
 pub use stream::{Detection, StreamSegmenter};
 pub use warp::{
-    auto_stride, block_mean, Occurrence, WarpSegment, Warper, AUTO_ADVANCE, DEFAULT_MAX_ADVANCE,
-    FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES,
+    auto_stride, block_mean, moving_advances, Occurrence, WarpSegment, Warper, AUTO_ADVANCE,
+    DEFAULT_MAX_ADVANCE, FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES, MOVING,
 };
 pub use warp_segmenter::{WarpSegmenter, VOTE_RESOLUTIONS};
 pub use warp_stream::WarpStream;

@@ -42,11 +42,13 @@ use crate::error::{Error, Input, Result};
 use crate::scale::{ldexp_exact, Scaler};
 
 mod chain;
+mod pace;
 mod relax;
 
 use chain::Chain;
 pub(crate) use chain::{best_single, prefix_costs};
 pub use chain::{Occurrence, DEFAULT_MAX_ADVANCE};
+pub use pace::{moving_advances, MOVING};
 
 /// Most classes [`Occurrence::Once`] and [`Occurrence::Subset`] solve exactly with the order
 /// unknown (their chain has `2^C` states); above, by Lagrangian relaxation.
@@ -119,6 +121,11 @@ pub struct Warper {
     /// block skip any number of frames (a running minimum); [`AUTO_ADVANCE`] chooses by the
     /// search (see [`Warper::advance`]; the default of [`crate::WarpSegmenter`]).
     pub max_advance: usize,
+    /// Per template, its own most frames per block, in place of the unbounded advance that
+    /// [`AUTO_ADVANCE`] gives where the chain is solved exactly (empty: none; else one per
+    /// template). [`crate::WarpSegmenter`] sets them from the templates' motion
+    /// ([`moving_advances`]); any other `max_advance` ignores them.
+    pub advances: Vec<usize>,
 }
 
 /// [`Warper::max_advance`] chosen by the search ([`Warper::advance`]): any number of frames
@@ -144,6 +151,7 @@ impl Default for Warper {
             memory_limit: None,
             cancel: Cancel::never(),
             max_advance: DEFAULT_MAX_ADVANCE,
+            advances: Vec::new(),
         }
     }
 }
@@ -200,6 +208,19 @@ impl Warper {
             DEFAULT_MAX_ADVANCE
         } else {
             usize::MAX
+        }
+    }
+
+    /// Per template (`n_templates` of them), the advance the search runs with:
+    /// [`Warper::advances`] where they are set and [`Warper::advance`] resolves
+    /// [`AUTO_ADVANCE`] to unbounded (an exact search), else that advance for every one.
+    pub fn advances_for(&self, n_classes: usize, n_templates: usize) -> Vec<usize> {
+        let advance = self.advance(n_classes);
+        let own = self.max_advance == AUTO_ADVANCE && advance == usize::MAX;
+        if own && self.advances.len() == n_templates {
+            self.advances.clone()
+        } else {
+            vec![advance; n_templates]
         }
     }
 
@@ -380,18 +401,19 @@ impl Warper {
         let exact = self.exact(n_classes);
         let cancel = &self.cancel;
         let advance = self.advance(n_classes);
+        let each = self.advances_for(n_classes, yv.len());
         let found = match (&self.order, self.occurrence) {
             (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
                 .polling(cancel)
-                .advancing(advance)
+                .advancing_each(&each)
                 .run(x.view()),
             (None, Occurrence::Repeat) => Chain::of(Occurrence::Repeat, &yv, classes, n_classes)
                 .polling(cancel)
-                .advancing(advance)
+                .advancing_each(&each)
                 .run(x.view()),
             (None, occurrence) if exact => Chain::of(occurrence, &yv, classes, n_classes)
                 .polling(cancel)
-                .advancing(advance)
+                .advancing_each(&each)
                 .run(x.view()),
             (None, occurrence) => relax::search(
                 occurrence,
@@ -404,17 +426,17 @@ impl Warper {
             ),
         };
         cancel.check()?;
-        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, advance, self.occurrence))?;
+        let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, &each, self.occurrence))?;
         let t = demo.nrows();
         let segs: Vec<WarpSegment> = found
             .into_iter()
             .map(|(template, a, b, cost)| {
-                let others: Vec<_> = (0..yv.len())
+                let (others, paces): (Vec<_>, Vec<_>) = (0..yv.len())
                     .filter(|&j| classes[j] != classes[template])
-                    .map(|j| yv[j])
-                    .collect();
+                    .map(|j| (yv[j], each[j]))
+                    .unzip();
                 let runner_up = if self.runner_up {
-                    best_single(x.slice(ndarray::s![a..b, ..]), &others, cancel, advance)
+                    best_single(x.slice(ndarray::s![a..b, ..]), &others, cancel, &paces)
                 } else {
                     f64::NAN
                 };
@@ -459,8 +481,35 @@ pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegm
         .collect()
 }
 
-pub(crate) fn no_alignment(t: usize, s: usize, advance: usize, occurrence: Occurrence) -> Error {
-    let pace = match advance.max(1) {
+pub(crate) fn no_alignment(
+    t: usize,
+    s: usize,
+    advances: &[usize],
+    occurrence: Occurrence,
+) -> Error {
+    // an advance beyond any template (Python's `math.inf` is `isize::MAX`) is any speed
+    let pace_of = |a: usize| {
+        if a >= isize::MAX as usize {
+            usize::MAX
+        } else {
+            a.max(1)
+        }
+    };
+    let (lo, hi) = advances.iter().fold((usize::MAX, 1), |(lo, hi), &a| {
+        (lo.min(pace_of(a)), hi.max(pace_of(a)))
+    });
+    let pace = match hi {
+        _ if lo < hi && hi < usize::MAX => format!(
+            "each sub-task at its own pace, at most {lo} to {hi} times as fast (twice as fast \
+             where it moves, faster where it idles; max_advance sets one pace for all), so it \
+             needs at least 1/{hi} of a sub-task's length"
+        ),
+        _ if lo < hi => format!(
+            "each sub-task at its own pace, at least {lo} times as fast and some any faster \
+             (twice as fast where it moves, faster where it idles; max_advance sets one pace \
+             for all), but it needs a block (stride samples) for the first and one for the \
+             last frame of each sub-task of more than one"
+        ),
         1 => "no faster than a sub-task, so it needs at least each sub-task's length".to_string(),
         2 => "at most twice as fast as a sub-task, so it needs at least half of each \
               sub-task's length"
@@ -690,7 +739,7 @@ mod tests {
                 demo.slice(ndarray::s![s.start..s.stop, ..]),
                 &[y.view()],
                 &Cancel::never(),
-                DEFAULT_MAX_ADVANCE,
+                &[DEFAULT_MAX_ADVANCE],
             );
             assert!(
                 (direct - s.cost).abs() <= 1e-12 * direct.max(1.0),
@@ -964,7 +1013,7 @@ mod tests {
                 assert!(one.len() == 1 && one[0].class == 2);
                 assert!(close(
                     one[0].cost,
-                    best_single(demo.view(), &[views[2]], &Cancel::never(), 2)
+                    best_single(demo.view(), &[views[2]], &Cancel::never(), &[2])
                 ));
             }
         }
@@ -1089,23 +1138,27 @@ mod tests {
         };
         assert_eq!((set.advance(3), set.advance(30)), (5, 5));
         assert_eq!(Warper::default().advance(3), DEFAULT_MAX_ADVANCE);
-        // the default method chooses: the same segments as unbounded advances asked for
+        // the default method chooses each template's own pace: templates three times as
+        // long as their occurrences because they idle (a ramp, then rest) are found, as with
+        // unbounded advances, and where the classic pattern cannot skip the rest, elsewhere
+        let idle = |from: f64, to: f64, n: usize| {
+            let r = ramp(from, to, n);
+            let rest = Array2::from_elem((2 * n, 1), to);
+            concat(&[&r, &rest])
+        };
         let x = concat(&[&ramp(0.0, 1.0, 40), &ramp(1.0, -1.0, 30)]);
-        let ys = [ramp(0.0, 1.0, 120), ramp(1.0, -1.0, 90)];
+        let ys = [idle(0.0, 1.0, 40), idle(1.0, -1.0, 30)];
         let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
-        let seg = |max_advance| {
+        let seg = |max_advance, views: &[ArrayView2<f64>]| {
             let mut s = crate::WarpSegmenter::default();
             s.warper.max_advance = max_advance;
-            s.segment(x.view(), &views, &[0, 1])
+            s.segment(x.view(), views, &[0, 1])
         };
-        let automatic = seg(AUTO_ADVANCE).expect("the default fits");
-        assert_eq!(automatic, seg(any).expect("unbounded fits"));
         assert_eq!(
             crate::WarpSegmenter::default().warper.max_advance,
             AUTO_ADVANCE
         );
-        // templates three times as long as their occurrences: found, and where the
-        // classic pattern (at most twice as fast) cannot fit them, elsewhere
+        let automatic = seg(AUTO_ADVANCE, &views).expect("the default fits");
         let found: Vec<_> = automatic
             .iter()
             .map(|s| (s.class, s.start, s.stop))
@@ -1117,7 +1170,18 @@ mod tests {
             "{found:?}"
         );
         assert!(found[0].2.abs_diff(40) <= 3, "{found:?}");
-        assert_ne!(seg(DEFAULT_MAX_ADVANCE).ok(), Some(automatic));
+        assert_ne!(seg(DEFAULT_MAX_ADVANCE, &views).ok(), Some(automatic));
+        // a template that moves throughout keeps the classic pace (at most twice as fast):
+        // three times as long as its occurrence, only unbounded advances run through it
+        let slow = [ramp(0.0, 1.0, 120), ramp(1.0, -1.0, 90)];
+        let views: Vec<_> = slow.iter().map(|y| y.view()).collect();
+        let unbounded = seg(any, &views).expect("unbounded fits");
+        let classes: Vec<_> = unbounded.iter().map(|s| s.class).collect();
+        assert_eq!(classes, vec![0, 1]);
+        assert_eq!(
+            seg(AUTO_ADVANCE, &views).ok(),
+            seg(DEFAULT_MAX_ADVANCE, &views).ok()
+        );
     }
 
     #[test]

@@ -23,11 +23,11 @@ use ndarray::{s, Array2, ArrayView2};
 
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
-use crate::features::{invariant_scaled, max_columns, Features};
+use crate::features::{invariant_scaled, max_columns, Features, Kind};
 use crate::scale::{largest_abs, Scaler};
 use crate::warp::{
-    auto_stride, best_single, block_mean_scaled, check, prefix_costs, scale_costs, Occurrence,
-    WarpSegment, Warper, AUTO_ADVANCE, MAX_ONCE_CLASSES,
+    auto_stride, best_single, block_mean_scaled, check, moving_advances, prefix_costs, scale_costs,
+    Occurrence, WarpSegment, Warper, AUTO_ADVANCE, MAX_ONCE_CLASSES,
 };
 
 /// Multiples of the automatic stride whose majority decides the order (chosen on the
@@ -83,27 +83,27 @@ struct Fine<'a> {
     /// The scale the chain was computed at (so the costs are comparable with its own).
     unit: Scaler,
     cancel: &'a Cancel,
-    /// [`Warper::max_advance`].
-    advance: usize,
+    /// Per template, its advance ([`Warper::advances_for`]).
+    advance: Vec<usize>,
 }
 
 impl Fine<'_> {
     fn refine(&self, segs: &mut [WarpSegment], s0: usize, runner_up: bool) {
         let (x, classes, s, cancel) = (self.x, self.classes, self.s, self.cancel);
-        let advance = self.advance;
+        let advance = &self.advance;
         let fine: Vec<Array2<f64>> = self
             .ys
             .iter()
             .map(|y| block_mean_scaled(*y, s, self.unit))
             .collect();
-        let of_class = |class: usize, reversed: bool| -> Vec<ArrayView2<f64>> {
+        let of_class = |class: usize, reversed: bool| -> (Vec<ArrayView2<f64>>, Vec<usize>) {
             (0..fine.len())
                 .filter(|&j| classes[j] == class)
                 .map(|j| match reversed {
-                    false => fine[j].view(),
-                    true => fine[j].slice(s![..;-1, ..]),
+                    false => (fine[j].view(), advance[j]),
+                    true => (fine[j].slice(s![..;-1, ..]), advance[j]),
                 })
-                .collect()
+                .unzip()
         };
         for k in 1..segs.len() {
             let (a, b, z) = (segs[k - 1].start, segs[k].start, segs[k].stop);
@@ -116,18 +116,10 @@ impl Fine<'_> {
             if first > last || cancel.is_cancelled() {
                 continue;
             }
-            let left = prefix_costs(
-                frames.slice(s![..last, ..]),
-                &of_class(segs[k - 1].class, false),
-                cancel,
-                advance,
-            );
-            let right = prefix_costs(
-                frames.slice(s![first..;-1, ..]),
-                &of_class(segs[k].class, true),
-                cancel,
-                advance,
-            );
+            let (before, paces) = of_class(segs[k - 1].class, false);
+            let left = prefix_costs(frames.slice(s![..last, ..]), &before, cancel, &paces);
+            let (after, paces) = of_class(segs[k].class, true);
+            let right = prefix_costs(frames.slice(s![first..;-1, ..]), &after, cancel, &paces);
             // of equal costs the boundary nearest the automatic one
             let best = (first..=last)
                 .map(|i| {
@@ -151,7 +143,7 @@ impl Fine<'_> {
                 .map(|j| {
                     (
                         j,
-                        best_single(xb.view(), &[fine[j].view()], cancel, advance),
+                        best_single(xb.view(), &[fine[j].view()], cancel, &advance[j..=j]),
                     )
                 })
                 .fold(
@@ -164,14 +156,51 @@ impl Fine<'_> {
             seg.runner_up = if !runner_up {
                 f64::NAN
             } else {
-                let others: Vec<_> = (0..fine.len())
+                let (others, paces): (Vec<_>, Vec<_>) = (0..fine.len())
                     .filter(|&j| classes[j] != seg.class)
-                    .map(|j| fine[j].view())
-                    .collect();
-                best_single(xb.view(), &others, cancel, advance)
+                    .map(|j| (fine[j].view(), advance[j]))
+                    .unzip();
+                best_single(xb.view(), &others, cancel, &paces)
             };
         }
     }
+}
+
+/// The column ranges of the channels compared by their change (`channels` empty: one
+/// channel of all `d` columns).
+pub(crate) fn changed_columns(
+    channels: &[Range<usize>],
+    d: usize,
+    kinds: &[Kind],
+) -> Vec<Range<usize>> {
+    let every = 0..d;
+    let groups = if channels.is_empty() {
+        std::slice::from_ref(&every)
+    } else {
+        channels
+    };
+    groups
+        .iter()
+        .zip(kinds)
+        .filter(|(_, &k)| k == Kind::Change)
+        .map(|(g, _)| g.clone())
+        .collect()
+}
+
+/// The advances `warper` should run `templates` with where it leaves them to the search:
+/// each template's own ([`moving_advances`] at the automatic stride) if the advance is
+/// automatic and the search exact and none were given, else those given.
+pub(crate) fn own_advances(
+    warper: &Warper,
+    n_classes: usize,
+    templates: &[ArrayView2<f64>],
+    changed: &[Range<usize>],
+) -> Vec<usize> {
+    let auto = warper.max_advance == AUTO_ADVANCE && warper.advance(n_classes) == usize::MAX;
+    if !auto || !warper.advances.is_empty() {
+        return warper.advances.clone();
+    }
+    moving_advances(templates, changed, auto_stride(templates))
 }
 
 /// `v` rounded to the nearest integer, halves to even (as Python's `round`).
@@ -237,18 +266,27 @@ impl WarpSegmenter {
             .then(|| {
                 let largest = largest_abs(std::iter::once(demo).chain(templates.iter().copied()));
                 let unit = Scaler::to_unit(largest);
-                let (x, ys, _, unitless) = invariant_scaled(demo, templates, &self.channels, unit);
+                let (x, ys, kinds, unitless) =
+                    invariant_scaled(demo, templates, &self.channels, unit);
+                let changed = changed_columns(&self.channels, demo.ncols(), &kinds);
                 // the costs of one channel's features are in the scaled input's units
-                (x, ys, if unitless { 0 } else { -2 * unit.k() })
+                (x, ys, if unitless { 0 } else { -2 * unit.k() }, changed)
             });
         let (x, ys, k): (ArrayView2<f64>, Vec<ArrayView2<f64>>, i32) = match &transformed {
-            Some((x, ys, k)) => (x.view(), ys.iter().map(|y| y.view()).collect(), *k),
+            Some((x, ys, k, _)) => (x.view(), ys.iter().map(|y| y.view()).collect(), *k),
             None => (demo, templates.to_vec(), 0),
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let mut warper = self.warper.clone();
-        // one advance for every pass (the vote's, the chain's, the refinement's)
-        warper.max_advance = warper.advance(n_classes);
+        // where the advance is automatic and the search exact, each template's own pace,
+        // from where its changed channels move
+        if let Some((_, _, _, changed)) = &transformed {
+            warper.advances = own_advances(&warper, n_classes, templates, changed);
+        }
+        // one advance per template for every pass (the vote's, the chain's, the refinement's)
+        let each = warper.advances_for(n_classes, ys.len());
+        warper.advances.clone_from(&each);
+        warper.max_advance = AUTO_ADVANCE;
         let voted = self.votes(n_classes) && !ys.is_empty();
         if !voted {
             let (segs, k_chain) = warper.chain(x, &ys, classes)?;
@@ -273,7 +311,7 @@ impl WarpSegmenter {
                 s: asked,
                 unit: Scaler::to_unit(checked.1), // the chain's scale, from the one check
                 cancel: &warper.cancel,
-                advance: warper.max_advance,
+                advance: each,
             };
             fine.refine(&mut segs, s0, warper.runner_up);
             warper.cancel.check()?;
@@ -493,7 +531,7 @@ mod tests {
                 block_mean(demo.slice(s![a..b, ..]), s).view(),
                 &[y.view()],
                 &Cancel::never(),
-                DEFAULT_MAX_ADVANCE,
+                &[DEFAULT_MAX_ADVANCE],
             )
         };
         for s in [1, 2, 3] {

@@ -74,6 +74,7 @@ use crate::warp::{
     auto_stride, block_mean_scaled, check, check_order, no_alignment, Occurrence, WarpSegment,
     Warper, MAX_ONCE_CLASSES,
 };
+use crate::warp_segmenter::{changed_columns, own_advances};
 
 const NONE: u32 = u32::MAX;
 
@@ -147,8 +148,8 @@ pub struct WarpStream {
     accept: Vec<usize>,
     /// A row leaving state `from` is entered from the best end in any state `<= from`.
     prefix: bool,
-    /// [`Warper::max_advance`] (at least 1).
-    advance: usize,
+    /// Per template, the offline warp's advance ([`Warper::advances_for`], at least 1).
+    advance: Vec<usize>,
     /// [`Warper::occurrence`], for messages.
     occurrence: Occurrence,
     // The programme's state: per cell cost, segment start (block) and record before it.
@@ -246,9 +247,16 @@ impl WarpStream {
         let unit = Scaler::to_unit(largest_abs(templates.iter().copied()));
         let owned: Vec<Array2<f64>> = templates.iter().map(|y| scaled(*y, unit.k())).collect();
         let templates: Vec<ArrayView2<f64>> = owned.iter().map(|y| y.view()).collect();
-        let (transform, ys, _, unitless) = online(&templates, channels);
+        let (transform, ys, kinds, unitless) = online(&templates, channels);
         let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
-        let mut stream = WarpStream::build(warper, &views, classes, Some(transform))?;
+        // each template's own pace, as offline
+        let n_classes = classes.iter().max().map_or(0, |c| c + 1);
+        let changed = changed_columns(channels, d, &kinds);
+        let warper = Warper {
+            advances: own_advances(warper, n_classes, &templates, &changed),
+            ..warper.clone()
+        };
+        let mut stream = WarpStream::build(&warper, &views, classes, Some(transform))?;
         stream.d = d;
         stream.pre_unit = unit;
         // one channel: the features are in the scaled input's units (several: unitless)
@@ -381,8 +389,12 @@ impl WarpStream {
             states,
             accept,
             prefix,
-            // the offline warp's advance (AUTO_ADVANCE resolved the same way)
-            advance: warper.advance(n_classes).max(1),
+            // the offline warp's advances (AUTO_ADVANCE resolved the same way)
+            advance: warper
+                .advances_for(n_classes, templates.len())
+                .into_iter()
+                .map(|a| a.max(1))
+                .collect(),
             occurrence: warper.occurrence,
             cost: vec![f64::INFINITY; cells],
             next: vec![f64::INFINITY; cells],
@@ -634,7 +646,7 @@ impl WarpStream {
                      {t} samples; widen the beam or stream without one"
                 )));
             }
-            return Err(no_alignment(t, s, self.advance, self.occurrence));
+            return Err(no_alignment(t, s, &self.advance, self.occurrence));
         }
         let mut chain = Vec::new();
         let mut r = best;
@@ -801,7 +813,7 @@ impl WarpStream {
                 ),
                 &self.dist[self.frame_at[row.template]..][..len],
                 (entry, k, eptr),
-                self.advance,
+                self.advance[row.template],
                 &mut self.reach,
             );
             let last = self.next[o + len - 1];

@@ -409,6 +409,7 @@ fn warp<'py>(
         memory_limit,
         cancel: Cancel::never(),
         max_advance: max_advance.unwrap_or(pfcs_core::AUTO_ADVANCE),
+        advances: Vec::new(),
     };
     let segmenter = WarpSegmenter {
         warper,

@@ -577,8 +577,8 @@ pub(super) struct Chain {
     /// Polled between samples; once cancelled the passes stop early (their results are
     /// then meaningless, and the caller returns [`Error::Interrupted`]).
     cancel: Cancel,
-    /// The most frames a template advances per sample (at least 1; 2: [`relax`]).
-    advance: usize,
+    /// Per template, the most frames it advances per sample (at least 1; 2: [`relax`]).
+    advance: Vec<usize>,
 }
 
 impl Chain {
@@ -612,7 +612,7 @@ impl Chain {
             accept,
             prefix: false,
             cancel: Cancel::never(),
-            advance: DEFAULT_MAX_ADVANCE,
+            advance: vec![DEFAULT_MAX_ADVANCE; ys.len()],
         }
     }
 
@@ -624,7 +624,17 @@ impl Chain {
 
     /// The chain with templates advancing up to `advance` frames per sample (at least 1).
     pub(super) fn advancing(mut self, advance: usize) -> Self {
-        self.advance = advance.max(1);
+        self.advance.fill(advance.max(1));
+        self
+    }
+
+    /// The chain with template `j` advancing up to `advance[j]` frames per sample (at
+    /// least 1; one value per template).
+    pub(super) fn advancing_each(mut self, advance: &[usize]) -> Self {
+        debug_assert_eq!(advance.len(), self.advance.len());
+        for (a, &b) in self.advance.iter_mut().zip(advance) {
+            *a = b.max(1);
+        }
         self
     }
 
@@ -787,7 +797,7 @@ impl Chain {
         // The running minimum of the previous sample's end costs (prefix chains only).
         let mut pre = vec![inf; if self.prefix { states } else { 0 }];
         let every = Cancel::every(cells + dist.len());
-        let wide = self.advance != 2;
+        let wide = self.advance.iter().any(|&a| a != 2);
         let mut scratch = Scratch::new(if wide {
             lens.iter().copied().max().unwrap_or(0)
         } else {
@@ -824,9 +834,10 @@ impl Chain {
                 }
                 let (o, len) = (row.offset, lens[row.template]);
                 let dj = &dist[self.frames.offset[row.template]..][..len];
-                if wide {
+                let advance = self.advance[row.template];
+                if advance != 2 {
                     let (a, b) = (&cost[o..o + len], &mut next[o..o + len]);
-                    relax_wide(a, b, dj, entry, self.advance, &mut scratch);
+                    relax_wide(a, b, dj, entry, advance, &mut scratch);
                 } else {
                     relax(&cost[o..o + len], &mut next[o..o + len], dj, entry);
                 }
@@ -956,7 +967,8 @@ impl Chain {
         let (mut rev, mut nxt) = (vec![inf; len + 2], vec![inf; len + 2]);
         let mut dist = vec![0.0; len];
         let (mut best, mut start) = (inf, last);
-        let mut scratch = Scratch::new(if self.advance == 2 { 0 } else { len });
+        let advance = self.advance[j];
+        let mut scratch = Scratch::new(if advance == 2 { 0 } else { len });
         let every = Cancel::every(3 * len);
         for a in (0..=last).rev() {
             if (last - a) % every == every - 1 && self.cancel.is_cancelled() {
@@ -968,10 +980,10 @@ impl Chain {
                 nxt[..len].fill(inf);
                 nxt[len - 1] = dist[len - 1]; // 0 + dist: the segment ends on the last frame
             } else {
-                if self.advance == 2 {
+                if advance == 2 {
                     back_step(&rev, &mut nxt[..len], &dist);
                 } else {
-                    back_step_wide(&rev, &mut nxt[..len], &dist, self.advance, &mut scratch);
+                    back_step_wide(&rev, &mut nxt[..len], &dist, advance, &mut scratch);
                 }
             }
             std::mem::swap(&mut rev, &mut nxt);
@@ -993,18 +1005,18 @@ impl Chain {
 
 /// Per frame `i` of `x`, the least cost of warping one of `ys` onto all of `x[..=i]`
 /// (`inf` where none fits, or where `cancel` stopped the pass): every prefix's
-/// [`best_single`] in one pass.
+/// [`best_single`] in one pass. `advance[j]` is template `j`'s.
 pub(crate) fn prefix_costs(
     x: ArrayView2<f64>,
     ys: &[ArrayView2<f64>],
     cancel: &Cancel,
-    advance: usize,
+    advance: &[usize],
 ) -> Vec<f64> {
     let mut out = vec![f64::INFINITY; x.nrows()];
     if ys.is_empty() || x.nrows() == 0 {
         return out;
     }
-    let chain = Chain::single(ys).polling(cancel).advancing(advance);
+    let chain = Chain::single(ys).polling(cancel).advancing_each(advance);
     let x = x.as_standard_layout();
     let (end_cost, _) = chain.forward(x.as_slice().expect("standard layout"), x.ncols());
     for (o, c) in out.iter_mut().zip(end_cost.chunks(chain.states)) {
@@ -1014,16 +1026,20 @@ pub(crate) fn prefix_costs(
 }
 
 /// The least cost of warping one of `ys` onto all of `x`; `inf` if none fits.
+/// `advance[j]` is template `j`'s.
 pub(crate) fn best_single(
     x: ArrayView2<f64>,
     ys: &[ArrayView2<f64>],
     cancel: &Cancel,
-    advance: usize,
+    advance: &[usize],
 ) -> f64 {
     if ys.is_empty() || x.nrows() == 0 {
         return f64::INFINITY;
     }
-    Chain::single(ys).polling(cancel).advancing(advance).cost(x)
+    Chain::single(ys)
+        .polling(cancel)
+        .advancing_each(advance)
+        .cost(x)
 }
 
 #[cfg(test)]
@@ -1155,9 +1171,9 @@ mod tests {
     }
 
     /// The repeat chain's cost by the definition: a full table per template, frame `f` at
-    /// sample `k` from frames `f - jmax ..= f` at `k - 1`, frame 0 also from the best end at
-    /// `k - 1` (0 before the first sample).
-    fn repeat_cost_by_definition(x: &Array2<f64>, ys: &[Array2<f64>], jmax: usize) -> f64 {
+    /// sample `k` from frames `f - jmax[j] ..= f` at `k - 1` (template `j`), frame 0 also
+    /// from the best end at `k - 1` (0 before the first sample).
+    fn repeat_cost_by_definition(x: &Array2<f64>, ys: &[Array2<f64>], jmax: &[usize]) -> f64 {
         let t = x.nrows();
         let d2 = |k: usize, y: &Array2<f64>, f: usize| {
             let mut s = (x[[k, 0]] - y[[f, 0]]) * (x[[k, 0]] - y[[f, 0]]);
@@ -1170,7 +1186,7 @@ mod tests {
         let mut end = 0.0;
         for k in 0..t {
             let mut new_end = f64::INFINITY;
-            for (y, col) in ys.iter().zip(cols.iter_mut()) {
+            for ((y, col), &jmax) in ys.iter().zip(cols.iter_mut()).zip(jmax) {
                 let prev = col.clone();
                 for f in 0..y.nrows() {
                     let lo = f.saturating_sub(jmax);
@@ -1199,7 +1215,7 @@ mod tests {
         let classes = [0, 1, 2, 1];
         let never = Cancel::never();
         for &jmax in &ADVANCES {
-            let want = repeat_cost_by_definition(&x, &ys, jmax);
+            let want = repeat_cost_by_definition(&x, &ys, &[jmax; 4]);
             let chain = Chain::of(Occurrence::Repeat, &views, &classes, 3).advancing(jmax);
             assert_eq!(chain.cost(x.view()).to_bits(), want.to_bits(), "J={jmax}");
             // the trace-back: segments cover the input, each costs its template's warp
@@ -1210,7 +1226,8 @@ mod tests {
                 assert_eq!(w[0].2, w[1].1);
             }
             for &(j, a, b, cost) in &segs {
-                let alone = best_single(x.slice(ndarray::s![a..b, ..]), &[views[j]], &never, jmax);
+                let alone =
+                    best_single(x.slice(ndarray::s![a..b, ..]), &[views[j]], &never, &[jmax]);
                 assert!(
                     (alone - cost).abs() <= 1e-9 * want,
                     "J={jmax}: {alone} {cost}"
@@ -1232,7 +1249,8 @@ mod tests {
             let once = Chain::of(Occurrence::Once, &views, &classes, 3).advancing(jmax);
             let segs = once.run(x.view()).expect("a once chain");
             for &(j, a, b, cost) in &segs {
-                let alone = best_single(x.slice(ndarray::s![a..b, ..]), &[views[j]], &never, jmax);
+                let alone =
+                    best_single(x.slice(ndarray::s![a..b, ..]), &[views[j]], &never, &[jmax]);
                 assert!(
                     (alone - cost).abs() <= 1e-9 * want.max(cost),
                     "J={jmax}: {alone} {cost}"
@@ -1243,6 +1261,42 @@ mod tests {
         let a = Chain::of(Occurrence::Once, &views, &classes, 3);
         let b = Chain::of(Occurrence::Once, &views, &classes, 3).advancing(2);
         assert_eq!(a.run(x.view()), b.run(x.view()));
+        // each template its own advance (the default's pace): its definition, and every
+        // segment traced back costs its own template's warp at that template's advance
+        for each in [[2, 7, 1, usize::MAX], [usize::MAX, 2, 3, 2], [1, 1, 40, 5]] {
+            let want = repeat_cost_by_definition(&x, &ys, &each);
+            let chain = Chain::of(Occurrence::Repeat, &views, &classes, 3).advancing_each(&each);
+            assert_eq!(chain.cost(x.view()).to_bits(), want.to_bits(), "{each:?}");
+            for occurrence in [Occurrence::Repeat, Occurrence::Once, Occurrence::Subset] {
+                let chain = Chain::of(occurrence, &views, &classes, 3).advancing_each(&each);
+                let segs = chain.run(x.view()).expect("a chain");
+                let mut total = 0.0;
+                for &(j, a, b, cost) in &segs {
+                    let alone = best_single(
+                        x.slice(ndarray::s![a..b, ..]),
+                        &[views[j]],
+                        &never,
+                        &each[j..=j],
+                    );
+                    assert!(
+                        (alone - cost).abs() <= 1e-9 * want.max(cost),
+                        "{each:?}: {alone} {cost}"
+                    );
+                    total += cost;
+                }
+                let whole = chain.cost(x.view());
+                assert!(
+                    (total - whole).abs() <= 1e-9 * whole,
+                    "{each:?} {occurrence:?}"
+                );
+            }
+            // one template's advance changed changes only what that template can do: the
+            // same as all templates at it where every one has it
+            let same =
+                Chain::of(Occurrence::Once, &views, &classes, 3).advancing_each(&[each[0]; 4]);
+            let uniform = Chain::of(Occurrence::Once, &views, &classes, 3).advancing(each[0]);
+            assert_eq!(same.run(x.view()), uniform.run(x.view()));
+        }
     }
 
     #[test]

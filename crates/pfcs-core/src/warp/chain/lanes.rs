@@ -36,8 +36,9 @@ impl Lanes {
     /// rows, or advances too small to reach every frame.
     pub(super) fn of(chain: &Chain) -> Option<Self> {
         let lens = &chain.frames.lens;
-        let longest = lens.iter().copied().max()?;
-        if chain.prefix || chain.advance < longest.saturating_sub(1) || chain.rows.is_empty() {
+        lens.iter().max()?; // no templates: nothing to lay out
+        let bounded = (chain.advance.iter().zip(lens)).any(|(&a, &len)| a < len.saturating_sub(1));
+        if chain.prefix || bounded || chain.rows.is_empty() {
             return None;
         }
         let mut by_template = vec![Vec::new(); lens.len()];
