@@ -29,13 +29,15 @@ def test_the_default_carries_over_to_recordings_it_was_not_chosen_on(results):
     assert len(tasks) == 4 and choices.CHOSEN_ON in tasks
     assert all(len(results[DEFAULT, t].overall) == 256 for t in tasks)
     rows = [results[DEFAULT, t] for t in tasks]
-    # all four demonstrations of every class: >= 95% on each task, >= 97% on average
+    # all four demonstrations of every class: >= 95% on each task, >= 97% on average (98.3-99.0)
     assert min(100 * r.all_demos for r in rows) >= 95.0
     all_demos, one_demo = choices.held_out(rows)
     assert all_demos >= 97.0
-    # one demonstration per class: 86.6 held out on these 256 choices (90.1 on all 1024);
-    # 82.7 before the distance held joined the features
-    assert one_demo >= 85.0
+    # one demonstration per class, issue 16's >= 90: 91.9 held out on these 256 choices
+    # (94.2 on all 1024; 93.2 over the four tasks); 82.7 before the distance held joined
+    # the features, 86.6 with the classic step pattern (the default until 2026-12-21)
+    assert one_demo >= 90.0
+    assert sum(100 * sum(r.overall.values()) / len(r.overall) for r in rows) / len(rows) >= 90.0
     # the earlier default (raw positions) fails where objects moved: the reason for the change
     old_all, old_one = choices.held_out([results[OLD, t] for t in tasks])
     assert old_all < 75.0 and all_demos > old_all + 20

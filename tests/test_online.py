@@ -86,6 +86,31 @@ def test_max_delay_bounds_when_a_segment_comes():
     assert _rows(_pushed(exact, X, rng, 5)) == _rows(pfcs.segment(X, subs, mode="repeat").segments)
 
 
+def test_the_stream_runs_each_template_at_its_own_pace_as_offline():
+    """Templates that idle for different stretches get different paces (the default's
+    advance per template); the stream gives the offline chain, which neither the classic
+    pattern (too slow for the first, run twice as fast) nor any speed (the three run
+    through again at the end) gives."""
+    def path(n, a, b):
+        t = np.linspace(0, 1, n)[:, None]
+        return np.asarray(a) + (np.asarray(b) - np.asarray(a)) * (3 * t**2 - 2 * t**3)
+
+    def rest(p, n):
+        return np.r_[p, np.repeat(p[-1:], n, axis=0)]
+
+    subs = {"A": rest(path(30, [0, 0], [1, 0]), 30), "B": path(40, [1, 0], [1, 1]),
+            "C": rest(path(20, [1, 1], [0, 1]), 60)}
+    X = np.r_[path(15, [0, 0], [1, 0]), path(30, [1, 0], [1, 1]), rest(path(20, [1, 1], [0, 1]), 10)]
+    X = X + 0.002 * np.random.default_rng(3).normal(size=X.shape)
+    offline = pfcs.segment(X, subs, mode="repeat").segments
+    assert [s.name for s in offline] == ["A", "B", "C"]
+    assert _rows(pfcs.segment(X, subs, mode="repeat", max_advance=2).segments) != _rows(offline)
+    assert len(pfcs.segment(X, subs, mode="repeat", max_advance=math.inf).segments) > 3
+    stream = pfcs.WarpStream(subs, mode="repeat", max_delay=len(X))
+    got = [s for row in X for s in stream.push(row[None])] + stream.finish()
+    assert _rows(got) == _rows(offline)
+
+
 def test_a_stream_refuses_bad_input_clearly():
     rng = np.random.default_rng(1)
     X, subs = _strokes(rng)

@@ -353,8 +353,9 @@ def parser() -> argparse.ArgumentParser:
                         "(exact and linear in the sub-tasks; default: the order is found)")
     s.add_argument("--max-advance", dest="max_advance", type=_max_advance_arg, default=None, metavar="N",
                    help="metric warp: the most template frames one block may advance, a positive integer or inf "
-                        "(default: inf where the chain is solved exactly, 2 above 12 sub-tasks with the order "
-                        "unknown; 2 is the classic step pattern)")
+                        "(default: where the chain is solved exactly each template at its own pace, at most twice "
+                        "as fast where it moves and faster where it idles; 2 above 12 sub-tasks with the order "
+                        "unknown; 2 is the classic step pattern, inf any speed)")
     s.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]] (default: none)")
     s.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use, e.g. 0,1,2 or x,y,z (default: all)")
     s.add_argument("--out", metavar="FILE", help="write the result to .json (segments and labels) or .csv (segments)")

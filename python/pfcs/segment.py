@@ -352,13 +352,18 @@ def segment(
     max_advance : int or math.inf, optional
         ``"warp"`` only: the most template frames one demonstration block may advance, so
         the demonstration may be at most that many times as fast as a template (and any
-        slower). None (automatic): any speed (a template may skip any of its frames)
-        where the chain is solved exactly (a given order, ``"repeat"``, or up to 12
-        sub-tasks), 2 where more than 12 are searched by the relaxation, which settles far
-        later with unbounded advances. Unbounded advances fit a template recorded slower
-        than its occurrence (e.g. long idle stretches): on the table-setting task with one
-        demonstration per class 93.6% against 85.2% with 2 (mean of four recordings), in
-        about the time of 2 (docs/beyond.md). ``2``: the classic step pattern.
+        slower). None (automatic): where the chain is solved exactly (a given order,
+        ``"repeat"``, or up to 12 sub-tasks) and the default features are compared, each
+        template at its own pace, ``max(2, round(2 x frames / moving frames))``, its
+        frames moving where its changed channels (positions) change by more than a tenth
+        of its largest change (``pfcs_core::moving_advances``): a template that moves
+        throughout is run at most twice as fast, one that idles may skip its rest. With
+        ``features="raw"`` any speed there. 2 where more than 12 sub-tasks are searched by
+        the relaxation, which settles far later with unbounded advances. On the
+        table-setting task with one demonstration per class 93.8% (mean of four
+        recordings; 93.6% at any speed, 85.2% with 2); on handwriting with an unused
+        template 0.980 against 0.971 at any speed (seeds 11-20; docs/beyond.md).
+        ``math.inf``: any speed. ``2``: the classic step pattern.
 
     Returns
     -------

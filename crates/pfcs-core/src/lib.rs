@@ -64,6 +64,7 @@ mod correlate;
 mod error;
 mod features;
 mod metric;
+mod pace;
 mod pool;
 mod rfft;
 mod scale;
@@ -83,13 +84,14 @@ pub use correlate::{plan, Method, Plan};
 pub use error::{Error, Input, Result};
 pub use features::{changes, invariant, kind, Features, Kind, SAME_STATE};
 pub use metric::Metric;
+pub use pace::{moving_advances, MOVING};
 pub use score::{score_matrix, score_rows};
 pub use segment::{result_bytes, segments, similarity, validate, Segment, Segmentation, Segmenter};
 pub use side_by_side::side_by_side;
 pub use stream::{Detection, StreamSegmenter};
 pub use warp::{
-    auto_stride, block_mean, moving_advances, Occurrence, WarpSegment, Warper, AUTO_ADVANCE,
-    DEFAULT_MAX_ADVANCE, FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES, MOVING,
+    auto_stride, block_mean, Occurrence, WarpSegment, Warper, AUTO_ADVANCE, DEFAULT_MAX_ADVANCE,
+    FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES,
 };
 pub use warp_segmenter::{WarpSegmenter, VOTE_RESOLUTIONS};
 pub use warp_stream::WarpStream;

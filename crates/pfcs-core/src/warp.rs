@@ -42,13 +42,11 @@ use crate::error::{Error, Input, Result};
 use crate::scale::{ldexp_exact, Scaler};
 
 mod chain;
-mod pace;
 mod relax;
 
 use chain::Chain;
 pub(crate) use chain::{best_single, prefix_costs};
 pub use chain::{Occurrence, DEFAULT_MAX_ADVANCE};
-pub use pace::{moving_advances, MOVING};
 
 /// Most classes [`Occurrence::Once`] and [`Occurrence::Subset`] solve exactly with the order
 /// unknown (their chain has `2^C` states); above, by Lagrangian relaxation.
@@ -124,18 +122,20 @@ pub struct Warper {
     /// Per template, its own most frames per block, in place of the unbounded advance that
     /// [`AUTO_ADVANCE`] gives where the chain is solved exactly (empty: none; else one per
     /// template). [`crate::WarpSegmenter`] sets them from the templates' motion
-    /// ([`moving_advances`]); any other `max_advance` ignores them.
+    /// ([`crate::moving_advances`]); any other `max_advance` ignores them.
     pub advances: Vec<usize>,
 }
 
 /// [`Warper::max_advance`] chosen by the search ([`Warper::advance`]): any number of frames
 /// where the chain is solved exactly (a known order, `repeat`, or at most
-/// [`MAX_ONCE_CLASSES`] classes), [`DEFAULT_MAX_ADVANCE`] where the relaxation searches.
+/// [`MAX_ONCE_CLASSES`] classes), or there each template's own [`Warper::advances`] where
+/// they are set ([`crate::WarpSegmenter`] sets them from the templates' motion,
+/// [`crate::moving_advances`]); [`DEFAULT_MAX_ADVANCE`] where the relaxation searches.
 ///
-/// Why unbounded: a template recorded slower than its occurrence (idling, or simply
-/// slower) cannot be fitted by a template that may advance at most 2 frames per block; one
-/// demonstration per class on the table-setting task went 85.2 -> 93.6% with it (no
-/// constant to choose). Why not in the relaxation: its subgradient search settles far
+/// Why not 2 where solved exactly: a template recorded slower than its occurrence (idling)
+/// cannot be fitted by a template that may advance at most 2 frames per block; one
+/// demonstration per class on the table-setting task went 85.2 -> 93.6% unbounded, 93.8%
+/// at each template's pace. Why not in the relaxation: its subgradient search settles far
 /// later with unbounded advances (24 sub-tasks: 53-83x the paper's COS gaps and 0.968-0.987
 /// of samples right, against 2.0x and 0.992-0.996 with 2).
 pub const AUTO_ADVANCE: usize = 0;

@@ -23,11 +23,12 @@ use ndarray::{s, Array2, ArrayView2};
 
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
-use crate::features::{invariant_scaled, max_columns, Features, Kind};
+use crate::features::{invariant_scaled, max_columns, Features};
+use crate::pace::{changed_columns, own_advances};
 use crate::scale::{largest_abs, Scaler};
 use crate::warp::{
-    auto_stride, best_single, block_mean_scaled, check, moving_advances, prefix_costs, scale_costs,
-    Occurrence, WarpSegment, Warper, AUTO_ADVANCE, MAX_ONCE_CLASSES,
+    auto_stride, best_single, block_mean_scaled, check, prefix_costs, scale_costs, Occurrence,
+    WarpSegment, Warper, AUTO_ADVANCE, MAX_ONCE_CLASSES,
 };
 
 /// Multiples of the automatic stride whose majority decides the order (chosen on the
@@ -164,43 +165,6 @@ impl Fine<'_> {
             };
         }
     }
-}
-
-/// The column ranges of the channels compared by their change (`channels` empty: one
-/// channel of all `d` columns).
-pub(crate) fn changed_columns(
-    channels: &[Range<usize>],
-    d: usize,
-    kinds: &[Kind],
-) -> Vec<Range<usize>> {
-    let every = 0..d;
-    let groups = if channels.is_empty() {
-        std::slice::from_ref(&every)
-    } else {
-        channels
-    };
-    groups
-        .iter()
-        .zip(kinds)
-        .filter(|(_, &k)| k == Kind::Change)
-        .map(|(g, _)| g.clone())
-        .collect()
-}
-
-/// The advances `warper` should run `templates` with where it leaves them to the search:
-/// each template's own ([`moving_advances`] at the automatic stride) if the advance is
-/// automatic and the search exact and none were given, else those given.
-pub(crate) fn own_advances(
-    warper: &Warper,
-    n_classes: usize,
-    templates: &[ArrayView2<f64>],
-    changed: &[Range<usize>],
-) -> Vec<usize> {
-    let auto = warper.max_advance == AUTO_ADVANCE && warper.advance(n_classes) == usize::MAX;
-    if !auto || !warper.advances.is_empty() {
-        return warper.advances.clone();
-    }
-    moving_advances(templates, changed, auto_stride(templates))
 }
 
 /// `v` rounded to the nearest integer, halves to even (as Python's `round`).

@@ -69,12 +69,12 @@ use ndarray::{Array2, ArrayView2};
 
 use crate::error::{Error, Input, Result};
 use crate::features::{online, Features, Online};
+use crate::pace::{changed_columns, own_advances};
 use crate::scale::{largest_abs, ldexp, scaled, Scaler};
 use crate::warp::{
     auto_stride, block_mean_scaled, check, check_order, no_alignment, Occurrence, WarpSegment,
     Warper, MAX_ONCE_CLASSES,
 };
-use crate::warp_segmenter::{changed_columns, own_advances};
 
 const NONE: u32 = u32::MAX;
 

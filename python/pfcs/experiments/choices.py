@@ -22,6 +22,7 @@ decided from the templates alone.
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
@@ -48,6 +49,7 @@ METHODS: Dict[str, Tuple[Any, ...]] = {
     "pfcs: default, position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None),
     "pfcs: default, position": (("position",), "raw", "warp", None, None),
     "pfcs: default with max_advance=2 (the classic step pattern), position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None, {"max_advance": 2}),
+    "pfcs: default at any speed (max_advance=math.inf), position + gripper_log": (("position", "gripper_log"), "raw", "warp", None, None, {"max_advance": math.inf}),
     "pfcs: warp once, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "once", None),
     "pfcs: warp repeat, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "repeat", None),
     "pfcs: warp subset, position + gripper_log": (("position", "gripper_log"), "raw", "warp", "subset", None),

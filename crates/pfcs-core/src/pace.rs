@@ -2,20 +2,26 @@
 //!
 //! Why: a template recorded slower than its occurrence (a robot idling before a grasp)
 //! must be allowed to skip frames, or it cannot be fitted (one demonstration per class on
-//! the table-setting task: 85.2% with the classic advance of 2 against 93.6% unbounded).
-//! Where it moves, though, an unbounded advance lets a template be run through in a block
-//! or two: a template of a sub-task that is not there then explains a joint between two
-//! that are (handwriting with an unused template: 0.975 against 0.988 with 2, seeds 4-10,
-//! templates on the word's paths; docs/beyond.md). So each template gets the classic
-//! pattern's speed over its moving frames and any speed over its idle ones, on average:
-//! `J = 2 x frames / moving frames`, rounded, at least 2.
+//! the table-setting task: 85.2% with the classic advance of 2, 93.6% unbounded). Where it
+//! moves, though, an unbounded advance lets a template be run through in a block or two:
+//! a template of a sub-task that is not there then explains a joint between two that are
+//! (handwriting with an unused template). So each template gets, on average, the classic
+//! pattern's speed over its moving frames and any speed over its idle ones:
+//! `J = 2 x frames / moving frames`, rounded, at least 2. Measured (docs/beyond.md, "Each
+//! template at its own pace"): one demonstration per class 93.8%, all demonstrations
+//! 98.3-99.0% on each recording; handwriting with templates on the word's paths 0.980
+//! against 0.971 unbounded (seeds 11-20, which played no part in the choice).
+
+// Its own floor above `warp` (it reads templates as `warp` blocks them); `warp_segmenter`
+// and `warp_stream` ask it for the paces.
 
 use std::ops::Range;
 
 use ndarray::ArrayView2;
 
-use super::block_mean_scaled;
+use crate::features::Kind;
 use crate::scale::{largest_abs, Scaler};
+use crate::warp::{auto_stride, block_mean_scaled, Warper, AUTO_ADVANCE};
 
 /// A template frame moves where the change of its changed channels from the previous frame
 /// is above this fraction of the template's largest such change.
@@ -60,6 +66,43 @@ pub fn moving_advances(
             (j as usize).max(2)
         })
         .collect()
+}
+
+/// The column ranges of the channels compared by their change (`channels` empty: one
+/// channel of all `d` columns).
+pub(crate) fn changed_columns(
+    channels: &[Range<usize>],
+    d: usize,
+    kinds: &[Kind],
+) -> Vec<Range<usize>> {
+    let every = 0..d;
+    let groups = if channels.is_empty() {
+        std::slice::from_ref(&every)
+    } else {
+        channels
+    };
+    groups
+        .iter()
+        .zip(kinds)
+        .filter(|(_, &k)| k == Kind::Change)
+        .map(|(g, _)| g.clone())
+        .collect()
+}
+
+/// The advances `warper` should run `templates` with where it leaves them to the search:
+/// each template's own ([`moving_advances`] at the automatic stride) if the advance is
+/// automatic and the search exact and none were given, else those given.
+pub(crate) fn own_advances(
+    warper: &Warper,
+    n_classes: usize,
+    templates: &[ArrayView2<f64>],
+    changed: &[Range<usize>],
+) -> Vec<usize> {
+    let auto = warper.max_advance == AUTO_ADVANCE && warper.advance(n_classes) == usize::MAX;
+    if !auto || !warper.advances.is_empty() {
+        return warper.advances.clone();
+    }
+    moving_advances(templates, changed, auto_stride(templates))
 }
 
 #[cfg(test)]
