@@ -224,6 +224,18 @@ impl Warper {
         }
     }
 
+    /// [`Error::ShapeMismatch`] unless [`Warper::advances`] is empty or one per template.
+    pub(crate) fn check_advances(&self, n_templates: usize) -> Result<()> {
+        if self.advances.is_empty() || self.advances.len() == n_templates {
+            return Ok(());
+        }
+        Err(Error::ShapeMismatch(format!(
+            "Warper::advances holds {} values for {n_templates} templates; give one per \
+             template, or none",
+            self.advances.len()
+        )))
+    }
+
     /// Whether `n_classes` with the order unknown are solved by the exact `2^C` programme
     /// (else by the relaxation).
     fn exact(&self, n_classes: usize) -> bool {
@@ -386,6 +398,7 @@ impl Warper {
     ) -> Result<(Vec<WarpSegment>, i32)> {
         self.check_memory(demo.dim(), templates, classes, 0)?;
         check_order(self.occurrence, self.order.as_deref(), n_classes)?;
+        self.check_advances(templates.len())?;
         let s = if self.stride == 0 {
             auto_stride(templates)
         } else {
@@ -1170,7 +1183,30 @@ mod tests {
             "{found:?}"
         );
         assert!(found[0].2.abs_diff(40) <= 3, "{found:?}");
-        assert_ne!(seg(DEFAULT_MAX_ADVANCE, &views).ok(), Some(automatic));
+        assert_ne!(
+            seg(DEFAULT_MAX_ADVANCE, &views).ok(),
+            Some(automatic.clone())
+        );
+        // the paces set by hand: one per template, else refused
+        let own = Warper {
+            occurrence: Occurrence::Subset,
+            max_advance: AUTO_ADVANCE,
+            advances: vec![2, 2],
+            ..Warper::default()
+        };
+        let dx = |y: &Array2<f64>| crate::changes(y.view());
+        let (xd, yd) = (dx(&x), [dx(&ys[0]), dx(&ys[1])]);
+        let yv: Vec<_> = yd.iter().map(|y| y.view()).collect();
+        assert!(own.segment(xd.view(), &yv, &[0, 1]).is_ok());
+        let wrong = Warper {
+            advances: vec![2],
+            ..own
+        };
+        let err = wrong.segment(xd.view(), &yv, &[0, 1]).unwrap_err();
+        assert!(
+            err.to_string().contains("1 values for 2 templates"),
+            "{err}"
+        );
         // a template that moves throughout keeps the classic pace (at most twice as fast):
         // three times as long as its occurrence, only unbounded advances run through it
         let slow = [ramp(0.0, 1.0, 120), ramp(1.0, -1.0, 90)];

@@ -282,6 +282,7 @@ impl WarpStream {
         // computed at the scale that brings the templates' largest |value| into [1, 2)
         let post = Scaler::to_unit(largest);
         check_order(warper.occurrence, warper.order.as_deref(), n_classes)?;
+        warper.check_advances(templates.len())?;
         let exact = n_classes <= warper.exact_classes.min(MAX_ONCE_CLASSES);
         if warper.order.is_none() && warper.occurrence != Occurrence::Repeat && !exact {
             return Err(Error::ShapeMismatch(format!(
