@@ -325,6 +325,7 @@ API_CASES = [
     Case("option", "warp: stride for a paper metric", lambda: seg(stride=2), ValueError, ["stride", "warp"]),
     # the default runs a sub-task that moves throughout at most twice as fast (its own pace)
     Case("shape", "warp: demonstration too short for the sub-tasks", lambda: warp(X[:1]), ValueError, ["too short", "(1 sample)", "twice as fast", "'subset', of at least one", "shorter sub-task"]),
+    Case("shape", "warp: too short for sub-tasks at their own paces", lambda: warp(X[:1], {"a": SUBS["a"], "idles": np.r_[SUBS["b"], np.repeat(SUBS["b"][-1:], 240, axis=0)]}), ValueError, ["too short", "(1 sample)", "own pace", "at most 2 to", "max_advance"]),
     Case("shape", "warp: too short even at any speed", lambda: warp(X[:1], max_advance=float("inf")), ValueError, ["too short", "(1 sample)", "any faster", "first", "'subset', of at least one", "shorter sub-task"]),
     Case("shape", "warp: demonstration too short for the classic step pattern", lambda: warp(X[:20], max_advance=2), ValueError, ["too short", "twice as fast", "shorter sub-task"]),
     Case("shape", "warp once: demonstration too short for every sub-task", lambda: warp(X[:20], mode="once", max_advance=2), ValueError, ["too short", "of every sub-task together", "fewer sub-tasks", "'subset' or 'repeat'"]),

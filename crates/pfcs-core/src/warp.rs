@@ -513,13 +513,13 @@ pub(crate) fn no_alignment(
     });
     let pace = match hi {
         _ if lo < hi && hi < usize::MAX => format!(
-            "each sub-task at its own pace, at most {lo} to {hi} times as fast (twice as fast \
-             where it moves, faster where it idles; max_advance sets one pace for all), so it \
-             needs at least 1/{hi} of a sub-task's length"
+            "each sub-task at its own pace, at most {lo} to {hi} times as fast (a sub-task \
+             may take half the time its motion took; max_advance sets one pace for all), so \
+             it needs at least 1/{hi} of a sub-task's length"
         ),
         _ if lo < hi => format!(
-            "each sub-task at its own pace, at least {lo} times as fast and some any faster \
-             (twice as fast where it moves, faster where it idles; max_advance sets one pace \
+            "each sub-task at its own pace, at most {lo} times as fast or, some, any faster \
+             (a sub-task may take half the time its motion took; max_advance sets one pace \
              for all), but it needs a block (stride samples) for the first and one for the \
              last frame of each sub-task of more than one"
         ),
