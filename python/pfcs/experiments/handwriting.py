@@ -42,6 +42,7 @@ are scored.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
@@ -49,7 +50,7 @@ from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 import numpy as np
 
 from ..segment import ALL_METRICS, DEFAULT_METRIC, MODES, segment
-from ..datasets import LASA_DEMOS_PER_SHAPE, LASA_SHAPES, Word, connect_word, lasa_demos, make_word, retime_word
+from ..datasets import LASA_DEMOS_PER_SHAPE, LASA_SHAPES, Word, connect_word, lasa_demos, lasa_paths, make_word, retime_word
 
 __all__ = [
     "PREPROCESS", "TEMPLATES", "HandwritingResult", "run", "make_words", "figure", "main",
@@ -610,8 +611,6 @@ def unused_template_words(
     word's path; everything else (the words, the other templates, the unused shape) is as
     with ``"any"``.
     """
-    from ..datasets import lasa_paths
-
     if paths not in ("any", "same"):
         raise ValueError(f"paths must be 'any' or 'same', got {paths!r}")
     rng = np.random.default_rng(seed)
@@ -619,7 +618,7 @@ def unused_template_words(
     out = []
     for w in speed_words(n_words, seed=seed, connect=True):
         if paths == "same":
-            w = _on_the_word_s_paths(w, prng, lasa_paths)
+            w = _on_the_word_s_paths(w, prng)
         templates = dict(w.templates)
         pool = [s for s in LASA_SHAPES if s not in templates]
         extra = pool[rng.integers(0, len(pool))]
@@ -628,11 +627,9 @@ def unused_template_words(
     return out
 
 
-def _on_the_word_s_paths(w: Word, rng: np.random.Generator, lasa_paths: Any) -> Word:
+def _on_the_word_s_paths(w: Word, rng: np.random.Generator) -> Word:
     """`w` with every template that follows another path than the word's drawing of its
     shape replaced by another demonstration on the word's path (kept where there is none)."""
-    import dataclasses
-
     templates, demos = dict(w.templates), dict(w.template_demos)
     for shape, drawn in zip(w.classes, w.word_demos):
         path = next(p for p in lasa_paths(shape) if drawn in p)
