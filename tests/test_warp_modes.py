@@ -378,3 +378,22 @@ def test_max_advance_is_refused_by_the_papers_metrics():
     for f in (pfcs.segment, pfcs.labels):
         with pytest.raises(ValueError, match="max_advance applies to metric='warp' only"):
             f(np.c_[t, t], [np.c_[t, t][:10]], metric="cos", max_advance=3)
+
+
+def test_max_advance_reaches_the_relaxation():
+    """Above 12 sub-tasks with the order unknown the relaxation runs at the advance asked
+    for (2 by default): 13 sub-tasks performed three times as fast are found, in their
+    order, with max_advance=5 and not with the default or 2."""
+    rng = np.random.default_rng(0)
+    subs = {f"s{i}": np.cumsum(rng.normal(size=(60, 2)), 0) for i in range(13)}
+    order = list(subs)
+    rng.shuffle(order)
+    parts, at = [], np.zeros(2)
+    for k in order:
+        p = subs[k][::3] - subs[k][0] + at
+        parts.append(p)
+        at = p[-1]
+    X = np.concatenate(parts)
+    names = {a: [s.name for s in pfcs.segment(X, subs, max_advance=a).segments] for a in (2, 5, None)}
+    assert names[5] == order
+    assert names[2] != order and names[None] == names[2]

@@ -225,3 +225,9 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// The most bytes a call may allocate: `given`, or (`None`) what can be addressed, and
+/// never more than that.
+pub(crate) fn memory_limit(given: Option<u128>) -> u128 {
+    given.unwrap_or(isize::MAX as u128).min(isize::MAX as u128)
+}

@@ -106,6 +106,7 @@ pub(crate) fn own_advances(
 }
 
 #[cfg(test)]
+#[allow(clippy::single_range_in_vec_init)] // column ranges of one channel
 mod tests {
     use super::*;
     use ndarray::Array2;
@@ -118,20 +119,6 @@ mod tests {
         })
     }
 
-    // the changed channels: x, the level channel, none
-    fn x() -> Vec<Range<usize>> {
-        let r = 0..1;
-        vec![r]
-    }
-    fn gripper() -> Vec<Range<usize>> {
-        let r = 1..2;
-        vec![r]
-    }
-    fn none() -> Vec<Range<usize>> {
-        let r = 0..0;
-        vec![r]
-    }
-
     #[test]
     fn the_pace_is_twice_the_frames_over_the_moving_frames() {
         let ys = [
@@ -142,22 +129,22 @@ mod tests {
         ];
         let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
         // frame 0 has no change before it: 63 of 64 moving frames, then 32 and 16 of 64
-        assert_eq!(moving_advances(&views, &x(), 1), vec![2, 4, 8, 128]);
+        assert_eq!(moving_advances(&views, &[0..1], 1), vec![2, 4, 8, 128]);
         // in blocks of 4 rows the same fractions
-        assert_eq!(moving_advances(&views, &x(), 4), vec![2, 4, 8, 32]);
+        assert_eq!(moving_advances(&views, &[0..1], 4), vec![2, 4, 8, 32]);
         // only the changed channels count: the level channel alone moves everywhere
-        assert_eq!(moving_advances(&views, &gripper(), 1)[1], 2);
+        assert_eq!(moving_advances(&views, &[1..2], 1)[1], 2);
         assert!(moving_advances(&views, &[], 1).is_empty());
-        assert!(moving_advances(&views, &none(), 1).is_empty());
+        assert!(moving_advances(&views, &[0..0], 1).is_empty());
         // a change below MOVING of the largest is rest
         let mut y = idling(32, 32);
         for i in 32..64 {
             y[[i, 0]] = 32.0 + 0.09 * (i - 31) as f64;
         }
-        assert_eq!(moving_advances(&[y.view()], &x(), 1), vec![4]);
+        assert_eq!(moving_advances(&[y.view()], &[0..1], 1), vec![4]);
         y[[40, 0]] += 0.5; // two frames more move (steps of 0.59 and 0.41): 34 of 64
-        assert_eq!(moving_advances(&[y.view()], &x(), 1), vec![4]);
+        assert_eq!(moving_advances(&[y.view()], &[0..1], 1), vec![4]);
         y[[50, 0]] += 3.0; // and two more (3.09, 2.91), the largest now 3.09: the ramp's 1 moves
-        assert_eq!(moving_advances(&[y.view()], &x(), 1), vec![4]);
+        assert_eq!(moving_advances(&[y.view()], &[0..1], 1), vec![4]);
     }
 }

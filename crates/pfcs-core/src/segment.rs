@@ -7,7 +7,7 @@ use crate::assign::{fill_curves, fill_rows, gaps_curves_polling, Mode, UNLABELLE
 use crate::cancel::Cancel;
 use crate::check::{check_shapes, check_values};
 use crate::correlate::{curves, Correlator, Method};
-use crate::error::{Error, Result};
+use crate::error::{memory_limit, Error, Result};
 use crate::metric::{Metric, Scan};
 use crate::pool::in_pool;
 use crate::scale::{ldexp_exact, paper_shift, scaled};
@@ -144,10 +144,7 @@ impl Segmenter {
         let (t, m) = (demo.nrows() as u128, subtasks.len() as u128);
         let piece = (PIECE_ROWS as u128).max(4 * w_max) + 2 * w_max;
         let bytes = 8 * (t + m * piece * (1 + demo.ncols() as u128));
-        let limit = self
-            .memory_limit
-            .unwrap_or(isize::MAX as u128)
-            .min(isize::MAX as u128);
+        let limit = memory_limit(self.memory_limit);
         if bytes > limit {
             return Err(Error::LabelsTooLarge { bytes, limit });
         }
@@ -250,10 +247,7 @@ impl Segmenter {
     /// [`Error::TooLarge`] if `bytes` exceed [`Segmenter::memory_limit`] (or what can be
     /// addressed).
     fn check_limit(&self, bytes: u128) -> Result<()> {
-        let limit = self
-            .memory_limit
-            .unwrap_or(isize::MAX as u128)
-            .min(isize::MAX as u128);
+        let limit = memory_limit(self.memory_limit);
         if bytes > limit {
             return Err(Error::TooLarge { bytes, limit });
         }

@@ -38,7 +38,7 @@ use ndarray::{Array2, ArrayView2};
 use crate::cancel::Cancel;
 use crate::check::check_subtask_values;
 use crate::columns::fold_columns;
-use crate::error::{Error, Input, Result};
+use crate::error::{memory_limit, Error, Input, Result};
 use crate::scale::{ldexp_exact, Scaler};
 
 mod chain;
@@ -119,10 +119,11 @@ pub struct Warper {
     /// block skip any number of frames (a running minimum); [`AUTO_ADVANCE`] chooses by the
     /// search (see [`Warper::advance`]; the default of [`crate::WarpSegmenter`]).
     pub max_advance: usize,
-    /// Per template, its own most frames per block, in place of the unbounded advance that
-    /// [`AUTO_ADVANCE`] gives where the chain is solved exactly (empty: none; else one per
-    /// template). [`crate::WarpSegmenter`] sets them from the templates' motion
-    /// ([`crate::moving_advances`]); any other `max_advance` ignores them.
+    /// Per template, its own most frames per block where the chain is solved exactly (a
+    /// known order, `repeat`, or at most [`MAX_ONCE_CLASSES`] classes), in place of
+    /// `max_advance` (empty: none; else one per template; the relaxation ignores them).
+    /// [`crate::WarpSegmenter`] sets them from the templates' motion
+    /// ([`crate::moving_advances`]) where `max_advance` is [`AUTO_ADVANCE`].
     pub advances: Vec<usize>,
 }
 
@@ -204,7 +205,7 @@ impl Warper {
         if self.max_advance != AUTO_ADVANCE {
             return self.max_advance;
         }
-        if self.order.is_none() && self.occurrence != Occurrence::Repeat && !self.exact(n_classes) {
+        if self.relaxes(n_classes) {
             DEFAULT_MAX_ADVANCE
         } else {
             usize::MAX
@@ -212,16 +213,20 @@ impl Warper {
     }
 
     /// Per template (`n_templates` of them), the advance the search runs with:
-    /// [`Warper::advances`] where they are set and [`Warper::advance`] resolves
-    /// [`AUTO_ADVANCE`] to unbounded (an exact search), else that advance for every one.
+    /// [`Warper::advances`] where they are set and the chain is solved exactly, else
+    /// [`Warper::advance`] for every one.
     pub fn advances_for(&self, n_classes: usize, n_templates: usize) -> Vec<usize> {
-        let advance = self.advance(n_classes);
-        let own = self.max_advance == AUTO_ADVANCE && advance == usize::MAX;
-        if own && self.advances.len() == n_templates {
+        if !self.relaxes(n_classes) && self.advances.len() == n_templates {
             self.advances.clone()
         } else {
-            vec![advance; n_templates]
+            vec![self.advance(n_classes); n_templates]
         }
+    }
+
+    /// Whether the chain for `n_classes` is searched by the relaxation (the order unknown,
+    /// not `repeat`, more classes than the exact programme takes).
+    fn relaxes(&self, n_classes: usize) -> bool {
+        self.order.is_none() && self.occurrence != Occurrence::Repeat && !self.exact(n_classes)
     }
 
     /// [`Error::ShapeMismatch`] unless [`Warper::advances`] is empty or one per template.
@@ -334,10 +339,7 @@ impl Warper {
         let bytes = self
             .working_bytes(dims, templates, classes)
             .saturating_add(extra);
-        let limit = self
-            .memory_limit
-            .unwrap_or(isize::MAX as u128)
-            .min(isize::MAX as u128);
+        let limit = memory_limit(self.memory_limit);
         if bytes > limit {
             return Err(Error::WarpTooLarge { bytes, limit });
         }

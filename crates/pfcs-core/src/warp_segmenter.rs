@@ -22,7 +22,7 @@ use std::ops::Range;
 use ndarray::{s, Array2, ArrayView2};
 
 use crate::cancel::Cancel;
-use crate::error::{Error, Result};
+use crate::error::{memory_limit, Error, Result};
 use crate::features::{invariant_scaled, max_columns, Features};
 use crate::pace::{changed_columns, own_advances};
 use crate::scale::{largest_abs, Scaler};
@@ -218,11 +218,7 @@ impl WarpSegmenter {
     ) -> Result<(Vec<WarpSegment>, i32)> {
         // before anything is read
         let bytes = self.working_bytes(demo.dim(), templates, classes);
-        let limit = self
-            .warper
-            .memory_limit
-            .unwrap_or(isize::MAX as u128)
-            .min(isize::MAX as u128);
+        let limit = memory_limit(self.warper.memory_limit);
         if bytes > limit {
             return Err(Error::WarpTooLarge { bytes, limit });
         }
@@ -247,10 +243,9 @@ impl WarpSegmenter {
         if let Some((_, _, _, changed)) = &transformed {
             warper.advances = own_advances(&warper, n_classes, templates, changed);
         }
-        // one advance per template for every pass (the vote's, the chain's, the refinement's)
+        // one advance for every pass (the vote's, the chain's, the refinement's)
+        warper.max_advance = warper.advance(n_classes);
         let each = warper.advances_for(n_classes, ys.len());
-        warper.advances.clone_from(&each);
-        warper.max_advance = AUTO_ADVANCE;
         let voted = self.votes(n_classes) && !ys.is_empty();
         if !voted {
             let (segs, k_chain) = warper.chain(x, &ys, classes)?;

@@ -67,7 +67,7 @@ use std::ops::Range;
 
 use ndarray::{Array2, ArrayView2};
 
-use crate::error::{Error, Input, Result};
+use crate::error::{memory_limit, Error, Input, Result};
 use crate::features::{online, Features, Online};
 use crate::pace::{changed_columns, own_advances};
 use crate::scale::{largest_abs, ldexp, scaled, Scaler};
@@ -368,10 +368,7 @@ impl WarpStream {
         // offline warp checks its working memory
         let per_cell = 2 * (size_of::<f64>() + size_of::<usize>() + size_of::<u32>());
         let bytes = cells as u128 * per_cell as u128;
-        let limit = warper
-            .memory_limit
-            .unwrap_or(isize::MAX as u128)
-            .min(isize::MAX as u128);
+        let limit = memory_limit(warper.memory_limit);
         if bytes > limit {
             return Err(Error::WarpTooLarge { bytes, limit });
         }
