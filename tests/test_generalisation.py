@@ -112,3 +112,30 @@ def test_the_default_refuses_a_huge_demonstration_at_once():
     with pytest.raises(MemoryError, match="warping needs .* bytes"):
         pfcs.segment(np.broadcast_to(np.float64(0.5), (1 << 40, 3)), [Y])
     assert time.perf_counter() - t0 < 1.0
+
+
+def test_the_vote_runs_at_the_advance_asked_for_and_the_chain_at_the_paces():
+    """The default votes on the order with the exact chains at 1.5, 2 and 2.5 times the
+    automatic stride at any speed, not at each template's own pace (warp_segmenter's module
+    docs: the table's figures and speed favour it), then warps that order at the paces."""
+    import math
+    from collections import Counter
+
+    from pfcs.experiments.handwriting import unused_template_words
+
+    def voted(w, t, max_advance):
+        s0 = min(len(v) for v in t.values()) // 64
+        keys = [tuple(s.name for s in pfcs.segment(w.demo, t, order="exact", stride=round(s0 * k),
+                                                   max_advance=max_advance).segments)
+                for k in (1.5, 2.0, 2.5)]
+        count = Counter(keys)
+        return next(k for k in keys if count[k] == max(count.values()))
+
+    differ = 0
+    key = lambda seg: [(s.name, s.start, s.stop) for s in seg.segments]  # noqa: E731
+    for w, t in unused_template_words(30, 4, paths="same")[20:30]:
+        default = key(pfcs.segment(w.demo, t))
+        # the chain in the any-speed vote's order, at the paces (a given order may skip one)
+        assert default == key(pfcs.segment(w.demo, t, order=list(voted(w, t, math.inf))))
+        differ += default != key(pfcs.segment(w.demo, t, order=list(voted(w, t, None))))
+    assert differ >= 1  # word 26: voted at the paces LShape first, at any speed WShape

@@ -16,6 +16,17 @@
 //! samples (1730997735 at strides 5 and 28: 96.1 and 93.6% against 98.5%). So the chain,
 //! order and boundaries, is the one of the automatic resolution, and a finer stride only
 //! refines each boundary within one automatic block (see [`WarpSegmenter::segment`]).
+//!
+//! Why the vote runs at the advance asked for (automatic: any speed) and not at each
+//! template's own pace ([`crate::pace`]), which the chain then runs at: it is what the
+//! measurements favour (docs/beyond.md, "The vote runs at any speed"). Voted at the paces,
+//! one demonstration per table-setting class gives 91.8% (93.1% on the three recordings the
+//! vote was not chosen on) against 93.8% (94.2%), and the default takes 3.65 times the
+//! paper's COS gaps against 2.4 (the bounded paces run in the row layout, the vote's
+//! unbounded passes in the lanes). Handwriting with an unused template gains from the
+//! paces (0.926 against 0.918 with templates of any path, 0.9797 against 0.9802 on the
+//! word's path). The exact chain at the automatic stride alone, no vote, would give 94.5%
+//! and 0.927 / 0.982, but takes 4.7 times COS gaps (3.7 with branch-and-bound pruning).
 
 use std::ops::Range;
 
@@ -243,7 +254,7 @@ impl WarpSegmenter {
         if let Some((_, _, _, changed)) = &transformed {
             warper.advances = own_advances(&warper, n_classes, templates, changed);
         }
-        // one advance for every pass (the vote's, the chain's, the refinement's)
+        // one advance for the chain and the refinement (the vote's: below)
         warper.max_advance = warper.advance(n_classes);
         let each = warper.advances_for(n_classes, ys.len());
         let voted = self.votes(n_classes) && !ys.is_empty();
@@ -253,7 +264,13 @@ impl WarpSegmenter {
         }
         // the passes read the same inputs: checked once
         let checked = check(x, &ys, classes)?;
-        warper.order = self.voted_order(x, &ys, classes, checked)?;
+        // the order voted at the advances asked for (given, or `max_advance`), not at the
+        // automatic paces (module docs)
+        let vote = Warper {
+            advances: self.warper.advances.clone(),
+            ..warper.clone()
+        };
+        warper.order = self.voted_order(&vote, x, &ys, classes, checked)?;
         let s0 = auto_stride(&ys);
         let asked = if warper.stride == 0 {
             s0
@@ -344,8 +361,10 @@ impl WarpSegmenter {
             && self.channels.iter().all(|r| r.start < r.end && r.end <= d)
     }
 
+    /// The majority order of `vote`'s exact chains at [`VOTE_RESOLUTIONS`].
     fn voted_order(
         &self,
+        vote: &Warper,
         x: ArrayView2<f64>,
         ys: &[ArrayView2<f64>],
         classes: &[usize],
@@ -359,7 +378,7 @@ impl WarpSegmenter {
                 stride: round_half_even(s0 as f64 * k),
                 order: None,
                 runner_up: false,
-                ..self.warper.clone()
+                ..vote.clone()
             };
             let segs = match w.chain_checked(x, ys, classes, checked) {
                 Ok((segs, _)) => segs,
