@@ -22,11 +22,12 @@
 //! measurements favour (docs/beyond.md, "The vote runs at any speed"). Voted at the paces,
 //! one demonstration per table-setting class gives 91.8% (93.1% on the three recordings the
 //! vote was not chosen on) against 93.8% (94.2%), and the default takes 3.65 times the
-//! paper's COS gaps against 2.4 (the bounded paces run in the row layout, the vote's
+//! paper's COS gaps against 2.4-2.6 (the bounded paces run in the row layout, the vote's
 //! unbounded passes in the lanes). Handwriting with an unused template gains from the
 //! paces (0.926 against 0.918 with templates of any path, 0.9797 against 0.9802 on the
 //! word's path). The exact chain at the automatic stride alone, no vote, would give 94.5%
-//! and 0.927 / 0.982, but takes 4.7 times COS gaps (3.7 with branch-and-bound pruning).
+//! and 0.927 / 0.982, but takes 4.7 times COS gaps (3.7-4.3 with branch-and-bound pruning;
+//! the branch `research/exact-at-auto-stride`).
 
 use std::ops::Range;
 
