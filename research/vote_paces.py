@@ -34,17 +34,6 @@ import pfcs
 RESOLUTIONS = (1.5, 2.0, 2.5)
 
 
-def _lengths(subs):
-    for v in subs.values():
-        for a in v if isinstance(v, list) else [v]:
-            yield a.n_samples if hasattr(a, "n_samples") else len(a)
-
-
-def auto_stride(subs) -> int:
-    """pfcs_core::auto_stride: the shortest template 64 frames."""
-    return max(1, min(_lengths(subs)) // 64)
-
-
 def _exact_order(demo, subs, stride, max_advance):
     try:
         seg = pfcs.segment(demo, subs, stride=stride, order="exact", max_advance=max_advance)
@@ -55,7 +44,7 @@ def _exact_order(demo, subs, stride, max_advance):
 
 def voted(demo, subs, max_advance):
     """The majority of the exact chains' orders at RESOLUTIONS (a tie to the finest)."""
-    s0 = auto_stride(subs)
+    s0 = pfcs.WarpStream(subs).stride  # the automatic stride (pfcs_core::auto_stride)
     keys = [_exact_order(demo, subs, max(1, round(s0 * k)), max_advance) for k in RESOLUTIONS]
     keys = [k for k in keys if k is not None]
     if not keys:

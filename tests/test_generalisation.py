@@ -124,7 +124,7 @@ def test_the_vote_runs_at_the_advance_asked_for_and_the_chain_at_the_paces():
     from pfcs.experiments.handwriting import unused_template_words
 
     def voted(w, t, max_advance):
-        s0 = min(len(v) for v in t.values()) // 64
+        s0 = pfcs.WarpStream(t).stride  # the automatic stride
         keys = [tuple(s.name for s in pfcs.segment(w.demo, t, order="exact", stride=round(s0 * k),
                                                    max_advance=max_advance).segments)
                 for k in (1.5, 2.0, 2.5)]
