@@ -80,13 +80,13 @@ def main() -> None:
     ap.add_argument("--dims", type=int, default=3)
     ap.add_argument("--dry", action="store_true", help="only print T and the formula")
     a = ap.parse_args()
-    from pfcs.segment import _memory_limit
+    from pfcs._memory import limit as memory_limit
 
     if a.gib:
         limit = int(a.gib * 2**30)
         t = largest(limit, a.dims, a.classes, a.length)
     else:  # what is available now must also hold the input (8 T d), a Python process and a margin
-        room = int(0.97 * _memory_limit()) - (300 << 20)
+        room = int(0.97 * memory_limit()) - (300 << 20)
         t = largest(room, a.dims, a.classes, a.length)
         while formula(t, a.dims, a.classes, a.length) + 8 * t * (1 + a.dims) > room:
             t = int(t * 0.999)

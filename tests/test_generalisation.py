@@ -87,7 +87,7 @@ def test_the_answer_does_not_move_with_the_stride(shared_dir):
     acc = lambda seg: evaluate.accuracy(seg.labels, truth, data.classes).overall  # noqa: E731
     base = pfcs.segment(demo, subs)
     auto, order = acc(base), [g.name for g in base.segments]
-    s0 = min(y.n_samples for ys in subs.values() for y in ys) // 64  # the automatic stride
+    s0 = pfcs.WarpStream(subs).stride  # the automatic stride (the core's rule)
     assert auto > 0.97
     assert acc(pfcs.segment(demo, subs, stride=29, order=order, max_advance=2)) < auto - 0.03
     for s in range(2, 41):

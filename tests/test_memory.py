@@ -94,35 +94,33 @@ def test_the_warp_formula_is_what_refuses():
 
 def test_the_limit_is_the_memory_available_now(tmp_path):
     """MemAvailable, lowered to a cgroup's headroom; None where neither can be read."""
-    from pfcs.segment import _read_available
+    from pfcs._memory import available
 
     info = tmp_path / "meminfo"
     info.write_text("MemTotal:       24684460 kB\nMemFree:  100 kB\nMemAvailable:   20000000 kB\n")
     cg = tmp_path / "cg"
     cg.mkdir()
-    assert _read_available(str(info), str(cg)) == 20000000 * 1024  # no cgroup files
+    assert available(str(info), str(cg)) == 20000000 * 1024  # no cgroup files
     (cg / "memory.max").write_text("max\n")
     (cg / "memory.current").write_text("5\n")
-    assert _read_available(str(info), str(cg)) == 20000000 * 1024  # no cgroup limit
+    assert available(str(info), str(cg)) == 20000000 * 1024  # no cgroup limit
     (cg / "memory.max").write_text(str(3 << 30))
     (cg / "memory.current").write_text(str(1 << 30))
-    assert _read_available(str(info), str(cg)) == 2 << 30  # the cgroup's headroom is smaller
-    assert _read_available(str(tmp_path / "none"), str(cg)) == 2 << 30
-    assert _read_available(str(tmp_path / "none"), str(tmp_path / "none")) is None
+    assert available(str(info), str(cg)) == 2 << 30  # the cgroup's headroom is smaller
+    assert available(str(tmp_path / "none"), str(cg)) == 2 << 30
+    assert available(str(tmp_path / "none"), str(tmp_path / "none")) is None
 
 
 def test_a_call_that_fits_the_machine_but_not_what_is_free_is_refused(monkeypatch):
     """A default call of ~0.4 GiB is refused when only 100 MiB are available (before, the
     check was against the machine's memory, and such a call met the kernel's OOM killer)."""
-    import sys
-
-    seg = sys.modules["pfcs.segment"]  # the module (pfcs.segment is also the function)
+    from pfcs import _memory
 
     x = np.broadcast_to(np.float64(0.5), (1_000_000, 3))
-    monkeypatch.setattr(seg, "_read_available", lambda: 100 << 20)
-    monkeypatch.setattr(seg, "_AVAILABLE", [-1.0, None])
+    monkeypatch.setattr(_memory, "available", lambda: 100 << 20)
+    monkeypatch.setattr(_memory, "_AVAILABLE", [-1.0, None])
     with pytest.raises(MemoryError, match=r"more than the limit of 104857600 bytes"):
         pfcs.segment(x, SUBS)
-    monkeypatch.setattr(seg, "_read_available", lambda: None)  # unknown: the machine's memory
-    monkeypatch.setattr(seg, "_AVAILABLE", [-1.0, None])
-    assert seg._memory_limit() == seg._physical_memory()
+    monkeypatch.setattr(_memory, "available", lambda: None)  # unknown: the machine's memory
+    monkeypatch.setattr(_memory, "_AVAILABLE", [-1.0, None])
+    assert _memory.limit() == _memory.physical()

@@ -150,14 +150,14 @@ def test_a_stream_refuses_bad_input_clearly():
 def test_a_stream_too_large_for_the_memory_is_refused(monkeypatch):
     """The stream's cells are checked against the memory available before they are
     allocated (MemoryError naming the bytes), as the offline warp's are."""
-    import pfcs.online
+    import pfcs._memory
 
     rng = np.random.default_rng(2)
     X, subs = _strokes(rng)
-    monkeypatch.setattr(pfcs.online, "_memory_limit", lambda: 1000)
+    monkeypatch.setattr(pfcs._memory, "limit", lambda: 1000)
     with pytest.raises(MemoryError, match="warping needs .* bytes"):
         pfcs.WarpStream(subs, mode="repeat", stride=1)
-    monkeypatch.setattr(pfcs.online, "_memory_limit", lambda: 1 << 30)
+    monkeypatch.setattr(pfcs._memory, "limit", lambda: 1 << 30)
     assert pfcs.WarpStream(subs, mode="repeat", stride=1).stride == 1
 
 

@@ -22,6 +22,7 @@ from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Seque
 
 import numpy as np
 
+from . import _memory
 from .segment import as_matrix, segment
 
 __all__ = ["segment_many", "BatchResult", "expand_demos", "SEGMENT_COLUMNS", "SUMMARY_COLUMNS"]
@@ -609,10 +610,8 @@ def _run_local(items, subs, metric, mode, method, load_options, preprocess, on_e
 def _sendable(name: str, demo: Any) -> np.ndarray:
     """The demonstration as the contiguous float64 array scattered to a worker; MemoryError
     (before copying) where that copy would not fit in the memory available."""
-    from .segment import _memory_limit
-
     X = as_matrix(demo, f"demonstration {name!r}")
-    limit = _memory_limit()
+    limit = _memory.limit()
     if not X.flags.c_contiguous and limit is not None and 8 * X.size > limit:
         raise MemoryError(
             f"demonstration {name!r} ({X.shape[0]} x {X.shape[1]}) needs a contiguous copy of {8 * X.size} bytes "

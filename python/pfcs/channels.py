@@ -29,7 +29,7 @@ from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 
-from . import _pfcs
+from . import _memory, _pfcs
 
 __all__ = [
     "Demonstration",
@@ -66,9 +66,7 @@ def _channel_array(name: str, value: Any, where: str) -> np.ndarray:
         raise ValueError(f"{where}channel {name!r} must be 2-D (T, d) with samples as rows, got shape {arr.shape}{hint}")
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ValueError(f"{where}channel {name!r} is empty (shape {arr.shape}); every channel needs at least one sample and one column")
-    from .segment import _memory_limit
-
-    limit = _memory_limit()
+    limit = _memory.limit()
     need = 9 * arr.size  # the float64 copy and the finiteness mask
     if limit is not None and need > limit:
         raise MemoryError(
@@ -473,9 +471,7 @@ def _check_memory(demo: "Demonstration", templates: List["Demonstration"], scale
     """MemoryError, before anything is allocated, if laying the channels side by side (a
     float64 copy of every input; with scaling, one channel's quotient on top) needs more
     than the memory available."""
-    from .segment import _memory_limit
-
-    limit = _memory_limit()
+    limit = _memory.limit()
     if limit is None:
         return
     width = sum(demo.dims.values())

@@ -321,6 +321,67 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _floats_list(text: str) -> List[int]:
+    try:
+        out = [int(float(x)) for x in text.split(",") if x.strip()]
+    except ValueError:
+        out = []
+    if not out or min(out) < 1:
+        raise argparse.ArgumentTypeError(f"expected sizes separated by commas, e.g. 1e4,1e5,1e6, got {text!r}")
+    return out
+
+
+def _methods_list(text: str) -> List[str]:
+    from .bench import parse_method
+
+    names = [m.strip() for m in text.split(",") if m.strip()]
+    try:
+        for m in names:
+            parse_method(m)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if not names:
+        raise argparse.ArgumentTypeError("give at least one method, e.g. warp,cos-gaps")
+    return names
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """``pfcs bench``: run, print the table, write --out."""
+    import shlex
+
+    from .bench import FULL, QUICK, run
+
+    command = "pfcs bench " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["bench"] else "pfcs bench"
+    preset = QUICK if args.quick else FULL
+    repeats = args.repeats if args.repeats is not None else preset["repeats"]
+    threads = None if args.threads == 0 else args.threads
+    inputs, name = None, ""
+    if args.demo is not None:
+        if not args.subtask:
+            raise ValueError("pfcs bench DEMO needs the sub-tasks too: -s NAME=FILE (once per sub-task)")
+        if args.T is not None:
+            raise ValueError("--T applies to generated data; with DEMO the file's length is timed")
+        args.metric, args.mode = None, None  # the inputs of the default method (channels for Fetch .h5)
+        given, _, _, _ = _load_inputs(args)
+        inputs, name = given, args.demo
+    elif args.subtask:
+        raise ValueError("-s applies with a DEMO file; without one pfcs bench times generated data")
+    print(f"pfcs bench: {', '.join(args.methods)}; {threads or 'all'} thread(s) per call, {repeats} repeats, "
+          "each case in its own process", flush=True)
+    result = run(args.methods, T=args.T or preset["T"], d=args.d, M=args.M, t=args.t, seed=args.seed, repeats=repeats,
+                 threads=threads, inputs=inputs, demo_name=name, memory=not args.no_memory,
+                 max_seconds=args.max_seconds, command=command, progress=lambda line: print(line, flush=True))
+    print()
+    print(result)
+    slopes = {m: s for m, s in result.slopes().items() if not math.isnan(s)}
+    if slopes:
+        print("\nlog-log slope of time against T: " + ", ".join(f"{m} {s:.2f}" for m, s in slopes.items()))
+    if args.out:
+        for p in result.write(args.out):
+            print(f"wrote {p}")
+    return 0 if result.records else 1
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="pfcs",
@@ -425,9 +486,40 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--connect", action="store_true", help="with --speed: a connecting stroke (5-15 mm, not scored) between shapes")
     d.set_defaults(func=cmd_demo)
 
-    from .bench import add_parser as add_bench
+    from . import bench
 
-    add_bench(sub)
+    b = sub.add_parser("bench", help="time the methods side by side (generated data or your files)", description=(
+        "Time pfcs's default method (warp) beside the paper's metrics and a NumPy FFT baseline: median time per call, "
+        "samples per second, peak memory (each case in its own process), the log-log slope of time against T. "
+        "Without DEMO on generated random walks of each size --T; with DEMO and -s on your files "
+        "(the inputs of pfcs segment). --out DIR writes bench.json, bench.md and bench.png."))
+    b.add_argument("demo", nargs="?", help="a full-task demonstration file to time on (default: generated data)")
+    b.add_argument("--subtask", "-s", action="append", type=_subtask_arg, default=[], metavar="NAME=FILE",
+                   help="with DEMO: a sub-task demonstration (as for pfcs segment)")
+    b.add_argument("--methods", type=_methods_list, default=list(bench.DEFAULT_METHODS), metavar="M1,M2",
+                   help="what to time (default: " + ",".join(bench.DEFAULT_METHODS) + "); warp[-MODE], METRIC[-MODE] "
+                        "(ccs, sse, cos; fill or gaps), or a baseline numpy-/scipy-/stumpy-/authors-METRIC[-MODE]")
+    b.add_argument("--T", type=_floats_list, default=None, metavar="T1,T2",
+                   help="generated demonstration lengths (default 1e4,1e5,1e6,1e7; --quick 1e4,1e5,1e6)")
+    b.add_argument("--d", type=int, default=3, help="generated: dimensions (default 3)")
+    b.add_argument("--M", type=int, default=5, help="generated: number of sub-tasks (default 5)")
+    b.add_argument("--t", type=int, default=2000, help="generated: samples per sub-task (default 2000)")
+    b.add_argument("--seed", type=int, default=0, help="generated: random seed (default 0)")
+    b.add_argument("--repeats", type=int, default=None, help="timed repeats per case, the median is reported "
+                   f"(default {bench.FULL['repeats']}; --quick {bench.QUICK['repeats']})")
+    b.add_argument("--threads", type=int, default=1, help="rayon threads per call (default 1; 0: every core)")
+    b.add_argument("--max-seconds", type=float, default=30.0, metavar="S",
+                   help="skip a case whose predicted time per call exceeds S (default 30)")
+    b.add_argument("--no-memory", action="store_true", help="do not measure peak memory (no warm-up call on a slice)")
+    b.add_argument("--quick", action="store_true", help="sizes 1e4,1e5,1e6 and 3 repeats: one to two minutes on 2 cores")
+    b.add_argument("--out", metavar="DIR", help="write bench.json, bench.md (the table) and bench.png (the plot) into DIR")
+    g = b.add_argument_group("with DEMO: how the files are read (as for pfcs segment)")
+    g.add_argument("--channels", type=_channels_arg, default=None, metavar="C1,C2",
+                   help="Fetch .h5 inputs: channels to segment together (default for warp: position,gripper_log)")
+    g.add_argument("--columns", type=_columns_arg, default=None, metavar="COLS", help="columns to use (default: all)")
+    g.add_argument("--smooth", default="none", metavar="SPEC", help="preprocessing: none, savgol:WINDOW:ORDER, spline[:NUM[:S]]")
+    _add_recording_options(b)
+    b.set_defaults(func=cmd_bench)
     return p
 
 

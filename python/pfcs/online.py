@@ -20,8 +20,8 @@ from typing import Any, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from . import _pfcs
-from .segment import Segment, _choice, _max_advance, _memory_limit, _order_indices, _stride, _subtask_arrays, _template_names, as_matrix
+from . import _memory, _pfcs
+from .segment import Segment, _choice, _max_advance, _order_indices, _stride, _subtask_arrays, _template_names, as_matrix
 
 __all__ = ["WarpStream"]
 
@@ -99,7 +99,7 @@ class WarpStream:
         self._stream = _pfcs.WarpStream(
             ys, owner, _template_names(names, owner, named), mode, _stride(stride), classes,
             _max_advance(max_advance), features, groups, None if max_delay is None else int(max_delay),
-            _memory_limit(),
+            _memory.limit(),
         )
 
     @property

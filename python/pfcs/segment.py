@@ -4,16 +4,14 @@ from __future__ import annotations
 
 import functools
 import math
-import os
 import sys
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Optional, Union
 
 import numpy as np
 
-from . import _pfcs
+from . import _memory, _pfcs
 from .features import FEATURES
 
 ArrayLike = Any
@@ -227,56 +225,6 @@ def _channels_input(demo: Any) -> bool:
     return isinstance(demo, (Mapping, Demonstration))
 
 
-@functools.lru_cache(maxsize=1)
-def _physical_memory() -> Optional[int]:
-    """The machine's memory in bytes (None where unknown)."""
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (AttributeError, ValueError, OSError):  # not on every platform
-        return None
-
-
-MEMINFO = "/proc/meminfo"
-CGROUP = "/sys/fs/cgroup"
-_AVAILABLE: list = [-1.0, None]  # (when read, bytes)
-
-
-def _read_available(meminfo: str = MEMINFO, cgroup: str = CGROUP) -> Optional[int]:
-    """What a call can still allocate without the kernel killing the process: Linux's
-    MemAvailable, lowered to the headroom of a cgroup v2 limit where one is set; None where
-    neither can be read."""
-    found = None
-    try:
-        with open(meminfo, "rb") as fh:
-            for line in fh:
-                if line.startswith(b"MemAvailable:"):
-                    found = int(line.split()[1]) * 1024
-                    break
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        with open(os.path.join(cgroup, "memory.max"), "rb") as fh:
-            cap = fh.read().strip()
-        if cap != b"max":
-            with open(os.path.join(cgroup, "memory.current"), "rb") as fh:
-                room = max(int(cap) - int(fh.read().strip()), 0)
-            found = room if found is None else min(found, room)
-    except (OSError, ValueError):
-        pass
-    return found
-
-
-def _memory_limit() -> Optional[int]:
-    """The most a result may need: the memory available now (``_read_available``), else the
-    machine's memory. Read again at most every half second: reading costs about 35 us, a
-    paper call on the table-setting task about 500."""
-    now = time.monotonic()
-    if now - _AVAILABLE[0] > 0.5:
-        _AVAILABLE[0], _AVAILABLE[1] = now, _read_available()
-    found = _AVAILABLE[1]
-    return found if found is not None else _physical_memory()
-
-
 def _choice(value: str, valid: tuple[str, ...], what: str) -> str:
     if not isinstance(value, str) or value.lower() not in valid:
         raise ValueError(f"unknown {what} {value!r}; valid values are: {', '.join(valid)}")
@@ -413,7 +361,7 @@ def _segment(demo, subtasks, metric, mode, method, stride=None, order=None, feat
         raise ValueError("max_advance applies to metric='warp' only (the paper's metrics slide rigid windows)")
     if order is not None:
         raise ValueError("order applies to metric='warp' only")
-    labels, curves, runs = _pfcs.segment(x, ys, messages, metric, mode, method, _memory_limit())
+    labels, curves, runs = _pfcs.segment(x, ys, messages, metric, mode, method, _memory.limit())
     if owner != list(range(len(ys))):  # several demonstrations of a sub-task: map to it
         of = np.asarray(owner, dtype=np.int64)
         labels = np.where(labels >= 0, of[np.maximum(labels, 0)], -1)
@@ -518,7 +466,7 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, featu
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
     classes = None if order in (None, "exact") else _order_indices(order, names, mode)
     rows = _pfcs.warp(x, ys, owner, messages, mode, stride, classes, runner_up=costs,
-                      features=features, channels=channels, vote=order is None, memory_limit=_memory_limit(),
+                      features=features, channels=channels, vote=order is None, memory_limit=_memory.limit(),
                       costs=costs, max_advance=_max_advance(max_advance))
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []
@@ -544,7 +492,7 @@ def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method
     metric = _choice(metric, PAPER_METRICS, "metric (similarity curves exist for the sliding-window metrics)")
     method = _choice(method, METHODS, "method")
     x, y = as_matrix(demo, "the demonstration"), as_matrix(template, "the sub-task")
-    return _pfcs.similarity(x, y, metric, method, _memory_limit())
+    return _pfcs.similarity(x, y, metric, method, _memory.limit())
 
 
 def labels(
@@ -589,7 +537,7 @@ def labels(
     method = _choice(method, METHODS, "method")
     x = as_matrix(demo, "the demonstration")
     names, ys, owner, named = _subtask_arrays(subtasks)
-    z = _pfcs.labels(x, ys, _template_names(names, owner, named), metric, mode, method, _memory_limit())
+    z = _pfcs.labels(x, ys, _template_names(names, owner, named), metric, mode, method, _memory.limit())
     if owner != list(range(len(ys))):
         of = np.asarray(owner, dtype=np.int64)
         z = np.where(z >= 0, of[np.maximum(z, 0)], -1)
