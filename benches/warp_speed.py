@@ -14,7 +14,9 @@ by repeat, the median time of one `pfcs.segment` call of:
   * the default, `pfcs.segment(channels, sub-task channels)`: the whole call (combining,
     the default features of pfcs.features, the default mode);
   * the same with `max_advance=2` (the classic step pattern, the default before 2026-12-21;
-    the default's templates may be run through at any speed where the chain is exact).
+    the default's templates may be run through at any speed where the chain is exact);
+  * the same with `order="exact"`: the exact chain at the automatic stride alone, at each
+    template's pace, without the vote on the order.
 The ratio is median(warp) / median(COS) per choice, then the median over choices; the
 default's is checked against issue 16's target (TARGET, 3x) in the last line.
 """
@@ -70,7 +72,8 @@ def table_setting(n_every=16):
         sub_c = {c: subs_c[s] for c, s in zip(classes, ch)}
         default = best_of(lambda: pfcs.segment(demo_c, sub_c))  # the whole default call
         classic = best_of(lambda: pfcs.segment(demo_c, sub_c, max_advance=2))
-        rows.append((cos, wp, wg, t_combine, default, classic))
+        exact = best_of(lambda: pfcs.segment(demo_c, sub_c, order="exact"))
+        rows.append((cos, wp, wg, t_combine, default, classic, exact))
     a = np.array(rows)
     med = np.median(a, axis=0)
     print(f"table-setting, {len(rows)} choices, medians of 7 repeats per choice (ms):")
@@ -82,6 +85,8 @@ def table_setting(n_every=16):
           f"ratio to COS {np.median(a[:, 4] / a[:, 0]):.2f}")
     print(f"  the default with max_advance=2 (the classic step pattern)        {1e3 * med[5]:7.2f}   "
           f"ratio to COS {np.median(a[:, 5] / a[:, 0]):.2f}")
+    print(f"  the chain at the automatic stride alone (order='exact', no vote)  {1e3 * med[6]:7.2f}   "
+          f"ratio to COS {np.median(a[:, 6] / a[:, 0]):.2f}")
     ratio = float(np.median(a[:, 4] / a[:, 0]))
     print(f"  target (issue 16): the default <= {TARGET:g}x the paper's COS gaps: "
           f"{'met' if ratio <= TARGET else 'NOT met'} ({ratio:.2f}x)")

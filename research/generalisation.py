@@ -2,7 +2,8 @@
 
     python research/generalisation.py handwriting [--seeds 2 3] [--words 40] [--mode once] [--breakdown] [--paths any same]
     python research/generalisation.py strides     [--mode once]
-    python research/generalisation.py library     [--max-advance N] [--one]
+    python research/generalisation.py library     [--max-advance N] [--one] [--why]
+    python research/generalisation.py named       [--max-advance N]
 
 handwriting: LASA words of 3 shapes (pfcs.experiments.handwriting.speed_words with
 connecting strokes: every shape at its own speed, U(0.7, 1.4)), templates as recorded
@@ -26,7 +27,17 @@ each recording with one sub-task's samples (its gripper-derived ground truth) cu
 positions after the cut moved back by the jump so the path stays continuous, segmented by
 the templates of all five classes (all demonstrations, or with --one every 97th choice of
 one per class). Prints per recording and cut class the accuracy over the samples left and
-(all demos) how many samples the cut class's templates took, which should be 0.
+(all demos) how many samples the cut class's templates took, which should be 0. --why
+(all demos) also prints, for every cut where they took samples, the cost of the chain found
+against the cheapest chain in the true order (`order=[...]`), and which true segment the cut
+class's templates took.
+
+named: a library in which every demonstration is a sub-task of its own name ("plate#0",
+"plate#1", ...), as a library of sub-tasks would hold look-alike sub-tasks: the first k
+demonstrations of each class for k = 1..4 (5, 10, 15, 20 sub-tasks; above 12 the order is
+found by the relaxation), segmented by the default (and with `order="exact"` where that
+runs); a label is right where its sub-task's class is the sample's. Against the same
+templates given as one list per class (98.4 / 98.3 / 98.4 / 99.0 with all four).
 """
 
 from __future__ import annotations
@@ -117,7 +128,7 @@ def strides(mode):
         print(f"{task}: automatic {auto:.1f}; strides 2..40 more than 2 points away: {off or 'none'}")
 
 
-def library(max_advance=None, one=False):
+def library(max_advance=None, one=False, why=False):
     import itertools
 
     from pfcs import evaluate, io
@@ -132,7 +143,7 @@ def library(max_advance=None, one=False):
     if one:
         every = [{c: data.channels(s, chans) for c, s in zip(data.classes, ch)}
                  for ch in list(itertools.product(*[stems[c] for c in data.classes]))[::97]]
-    means = []
+    means, whys = [], []
     for task in sorted(truths):
         demo, labels = data.channels(task, chans), truths[task].labels(data.classes)
         row = []
@@ -149,13 +160,58 @@ def library(max_advance=None, one=False):
                 took.append(int(np.sum(seg.labels == ci)))
             means.append(np.mean(accs))
             row.append(f"{c} {np.mean(accs):.1f}" + ("" if one else f" ({took[0]} taken)"))
+            if why and took[0]:
+                whys.append(_why(task, c, d, labels[keep], subs, data.classes, kw))
         print(f"{task} without: " + ", ".join(row), flush=True)
     print(f"mean {np.mean(means):.1f} over {len(means)} cuts")
+    for line in whys:
+        print(line)
+
+
+def _why(task, cut, demo, truth, subs, classes, kw):
+    """What the cut class's templates took in `demo`, and what the chain found costs against
+    the cheapest chain in the true order (the costs are the warped sums of squared distances)."""
+    seg = pfcs.segment(demo, subs, **kw)
+    order = [classes[truth[0]]] + [classes[b] for a, b in zip(truth, truth[1:]) if a != b]
+    best = pfcs.segment(demo, subs, order=order, **kw)
+    cost = lambda g: -sum(s.score for s in g.segments)  # noqa: E731
+    taken = [s for s in seg.segments if s.name == cut]
+    where = ", ".join(
+        f"{s.start}-{s.stop} within the true "
+        + "/".join(dict.fromkeys(classes[k] for k in truth[s.start:s.stop]))
+        for s in taken
+    )
+    return (f"{task} without {cut}: its templates take {where}; the chain found costs {cost(seg):.2f}, "
+            f"the cheapest in the true order {cost(best):.2f} (" + ", ".join(
+                f"{s.name} {-s.score:.2f}" for s in best.segments) + ")")
+
+
+def named(max_advance=None):
+    from pfcs import evaluate, io
+    from pfcs.experiments import gripper_labels
+
+    data = io.load_table_setting()
+    truths = gripper_labels.all_truth(data)
+    chans = ("position", "gripper_log")
+    stems = {c: sorted(data.subtasks_of(c)) for c in data.classes}
+    kw = {} if max_advance is None else {"max_advance": max_advance}
+    for k in range(1, 5):
+        lib = {f"{c}#{i}": data.channels(stems[c][i], chans) for c in data.classes for i in range(k)}
+        for extra in ({}, {"order": "exact"}) if len(lib) <= 12 else ({},):
+            accs = []
+            for task in sorted(truths):
+                demo, truth = data.channels(task, chans), truths[task].labels(data.classes)
+                seg = pfcs.segment(demo, lib, **kw, **extra)
+                by_class = np.array([data.classes.index(seg.names[i].split("#")[0]) for i in seg.labels])
+                accs.append(100 * evaluate.accuracy(by_class, truth, data.classes).overall)
+            how = "order='exact'" if extra else "default"
+            print(f"{len(lib)} sub-tasks (the first {k} demonstrations of each class), {how}: "
+                  + " / ".join(f"{a:.1f}" for a in accs) + f", mean {np.mean(accs):.1f}", flush=True)
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["handwriting", "strides", "library"])
+    p.add_argument("what", choices=["handwriting", "strides", "library", "named"])
     p.add_argument("--seeds", type=int, nargs="+", default=[2, 3])
     p.add_argument("--words", type=int, default=40)
     p.add_argument("--mode", default=None)
@@ -165,13 +221,16 @@ def main():
     p.add_argument("--breakdown", action="store_true",
                    help="handwriting: also words with / without Multi_Models shapes, and the order given")
     p.add_argument("--max-advance", type=lambda v: math.inf if v == "inf" else int(v), default=None,
-                   help="library: max_advance for pfcs.segment (default: the default's)")
+                   help="library, named: max_advance for pfcs.segment (default: the default's)")
     p.add_argument("--one", action="store_true", help="library: one demonstration per class (every 97th choice)")
+    p.add_argument("--why", action="store_true", help="library: the costs behind every cut whose class took samples")
     a = p.parse_args()
     if a.what == "handwriting":
         handwriting(a.seeds, a.words, a.mode, a.breakdown, a.paths)
     elif a.what == "library":
-        library(a.max_advance, a.one)
+        library(a.max_advance, a.one, a.why)
+    elif a.what == "named":
+        named(a.max_advance)
     else:
         strides(a.mode)
 

@@ -21,13 +21,14 @@
 //! template's own pace ([`crate::pace`]), which the chain then runs at: it is what the
 //! measurements favour (docs/beyond.md, "The vote runs at any speed"). Voted at the paces,
 //! one demonstration per table-setting class gives 91.8% (93.1% on the three recordings the
-//! vote was not chosen on) against 93.8% (94.2%), and the default takes 3.65 times the
-//! paper's COS gaps against 2.4-2.6 (the bounded paces run in the row layout, the vote's
-//! unbounded passes in the lanes). Handwriting with an unused template gains from the
-//! paces (0.926 against 0.918 with templates of any path, 0.9797 against 0.9802 on the
-//! word's path). The exact chain at the automatic stride alone, no vote, would give 94.5%
-//! and 0.927 / 0.982, but takes 4.7 times COS gaps (3.7-4.3 with branch-and-bound pruning;
-//! the branch `research/exact-at-auto-stride`).
+//! vote was not chosen on) against 93.8% (94.2%), and the default took 3.65 times the
+//! paper's COS gaps against 2.4-2.6 when bounded paces ran in the row layout (since
+//! 2026-12-23 they run in the lanes too, `warp/chain/lanes.rs`). Handwriting with an unused
+//! template gains from the paces (0.926 against 0.918 with templates of any path, 0.9797
+//! against 0.9802 on the word's path). The exact chain at the automatic stride alone, no
+//! vote (`order="exact"`), gives 94.5% and 0.927 / 0.982 and takes 3.3-3.5 times COS gaps
+//! with the paces in the lanes (4.7 before; `benches/warp_speed.py`), where the default
+//! takes 2.5-2.7: the open question of docs/beyond.md, "The vote, held out".
 
 use std::ops::Range;
 

@@ -1325,27 +1325,31 @@ mod tests {
             let classes: Vec<usize> = (0..ys.len()).map(|j| j % c).collect();
             let longest = ys.iter().map(|y| y.nrows()).max().unwrap();
             let xs = x.as_slice().unwrap();
+            // per template: its own pace, from 2 (the classic pattern) to every frame
+            let paces: Vec<usize> = (0..ys.len())
+                .map(|j| [2, 3, 5, usize::MAX][(j + case) % 4])
+                .collect();
             for occurrence in [Occurrence::Once, Occurrence::Subset] {
-                for advance in [usize::MAX, longest - 1, longest + 5] {
-                    let chain = Chain::of(occurrence, &views, &classes, c).advancing(advance);
+                let chains =
+                    [usize::MAX, longest - 1, longest + 5, longest - 2, 2, 3].map(|advance| {
+                        (
+                            format!("J={advance}"),
+                            Chain::of(occurrence, &views, &classes, c).advancing(advance),
+                        )
+                    });
+                let each = Chain::of(occurrence, &views, &classes, c).advancing_each(&paces);
+                for (what, chain) in chains.into_iter().chain([(format!("J={paces:?}"), each)]) {
                     assert!(Lanes::of(&chain).is_some(), "case {case}: the lanes apply");
                     let (ec, er) = chain.forward_portable(xs, d);
                     let (rc, rr) = chain.forward_rows(xs, d);
-                    assert_eq!(
-                        bits(&ec),
-                        bits(&rc),
-                        "case {case} {occurrence:?} J={advance}"
-                    );
-                    assert_eq!(er, rr, "case {case} {occurrence:?} J={advance}");
+                    assert_eq!(bits(&ec), bits(&rc), "case {case} {occurrence:?} {what}");
+                    assert_eq!(er, rr, "case {case} {occurrence:?} {what}");
                     assert!(ec.iter().filter(|v| v.is_finite()).count() > 100);
                     compared += 1;
                 }
-                // an advance that does not reach every frame keeps the row layout
-                let short = Chain::of(occurrence, &views, &classes, c).advancing(longest - 2);
-                assert!(Lanes::of(&short).is_none());
             }
         }
-        assert_eq!(compared, 36);
+        assert_eq!(compared, 84);
         // chains with one row per template (a known order, the repeat chain) keep the rows
         let ys = [mk(8, 2, 1), mk(9, 2, 2)];
         let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();

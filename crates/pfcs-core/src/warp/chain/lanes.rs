@@ -1,13 +1,16 @@
 //! The forward pass of a chain with many rows per template (the `2^C` chains of `once` and
-//! `subset`) whose templates may advance any number of frames per sample: the rows of a
-//! template side by side, one vector lane per row.
+//! `subset`): the rows of a template side by side, one vector lane per row.
 //!
 //! Why: with unbounded advances a row's step is a running minimum over its frames, a serial
 //! scan in the row layout (one dependent minimum after another, a few frames per vector at
 //! best). A template's rows share its frames and distances, so with them side by side
 //! (frame-major: cell `(f, r)` at `f * rows + r`) the scan runs over the frames with the
-//! rows in the lanes, and updates its column in place. Each cell is formed by the same
-//! operations as in the row layout ([`super::relax_wide`]): the same bits.
+//! rows in the lanes, and updates its column in place. With an advance bound `J` (each
+//! template's pace) a frame takes the least of the last `J + 1` frames' costs before this
+//! sample, in blocks of `J + 1` frames (three minima a cell whatever `J`); in the row layout
+//! such a row was a windowed minimum of one row at a time. Each cell is formed by the same
+//! operations as in the row layout ([`super::relax_wide`], minima being exact in any
+//! order): the same bits.
 
 use super::{fmin, Cancel, Chain};
 
@@ -25,6 +28,10 @@ struct Group {
     template: usize,
     rows: Vec<usize>,
     offset: usize,
+    /// The frames a row may advance per sample, `None` where that reaches every frame.
+    advance: Option<usize>,
+    /// The lanes in chunks whose minima stay in registers: `(width, first lane)`.
+    chunks: Vec<(usize, usize)>,
 }
 
 /// Rows per template below which the lanes are not worth it (the row layout is kept).
@@ -32,13 +39,12 @@ const MIN_LANES: usize = 4;
 
 impl Lanes {
     /// The layout for `chain`, or `None` where it does not apply: a chain entered through a
-    /// running minimum over the states (`prefix`), a template with fewer than [`MIN_LANES`]
-    /// rows, or advances too small to reach every frame.
+    /// running minimum over the states (`prefix`), or a template with fewer than
+    /// [`MIN_LANES`] rows.
     pub(super) fn of(chain: &Chain) -> Option<Self> {
         let lens = &chain.frames.lens;
         lens.iter().max()?; // no templates: nothing to lay out
-        let bounded = (chain.advance.iter().zip(lens)).any(|(&a, &len)| a < len.saturating_sub(1));
-        if chain.prefix || bounded || chain.rows.is_empty() {
+        if chain.prefix || chain.rows.is_empty() {
             return None;
         }
         let mut by_template = vec![Vec::new(); lens.len()];
@@ -62,10 +68,13 @@ impl Lanes {
             for (lane, &r) in rows.iter().enumerate() {
                 last_cell[r] = offset + (len - 1) * n + lane;
             }
+            let advance = chain.advance[template];
             groups.push(Group {
                 template,
                 rows,
                 offset,
+                advance: (advance < len.saturating_sub(1)).then_some(advance),
+                chunks: chunks(n),
             });
             offset += len * n;
         }
@@ -76,6 +85,12 @@ impl Lanes {
             last_cell,
             widest,
         })
+    }
+
+    /// The scratch [`scan_window`] keeps: two blocks of the widest window, 16 lanes.
+    fn ring_len(&self) -> usize {
+        let span = self.groups.iter().filter_map(|g| g.advance).max();
+        span.map_or(0, |j| 2 * (j + 2) * 16)
     }
 }
 
@@ -96,6 +111,7 @@ impl Chain {
         let mut end_cost = Vec::with_capacity(t * states);
         let mut end_row = Vec::with_capacity(t * states);
         let mut entry = vec![inf; lanes.widest];
+        let mut ring = vec![inf; lanes.ring_len()];
         let every = Cancel::every(lanes.cells + dist.len());
         for k in 0..t {
             if k % every == 0 && self.cancel.is_cancelled() {
@@ -117,23 +133,22 @@ impl Chain {
                     } + row.penalty;
                 }
                 let cells = &mut cost[g.offset..g.offset + len * n];
-                // the lanes in chunks whose running minima stay in registers
-                let mut lane = 0;
-                while n - lane >= 16 {
-                    scan::<16>(cells, n, lane, entry, dj);
-                    lane += 16;
-                }
-                if n - lane >= 8 {
-                    scan::<8>(cells, n, lane, entry, dj);
-                    lane += 8;
-                }
-                if n - lane >= 4 {
-                    scan::<4>(cells, n, lane, entry, dj);
-                    lane += 4;
-                }
-                while lane < n {
-                    scan::<1>(cells, n, lane, entry, dj);
-                    lane += 1;
+                for &(w, lane) in &g.chunks {
+                    match (g.advance, w) {
+                        (None, 16) => scan::<16>(cells, n, lane, entry, dj),
+                        (None, 8) => scan::<8>(cells, n, lane, entry, dj),
+                        (None, 4) => scan::<4>(cells, n, lane, entry, dj),
+                        (None, _) => scan::<1>(cells, n, lane, entry, dj),
+                        (Some(j), w) => {
+                            let ring = &mut ring[..2 * (j + 2) * w];
+                            match w {
+                                16 => scan_window::<16>(cells, n, lane, entry, dj, ring),
+                                8 => scan_window::<8>(cells, n, lane, entry, dj, ring),
+                                4 => scan_window::<4>(cells, n, lane, entry, dj, ring),
+                                _ => scan_window::<1>(cells, n, lane, entry, dj, ring),
+                            }
+                        }
+                    }
                 }
             }
             // the end states in the chain's row order (the first of equal rows)
@@ -168,9 +183,97 @@ fn scan<const W: usize>(cells: &mut [f64], n: usize, lane: usize, entry: &[f64],
     for (f, &df) in dj.iter().enumerate().skip(1) {
         let at = f * n + lane;
         let frame: &mut [f64; W] = (&mut cells[at..at + W]).try_into().expect("W lanes");
+        // whole-array steps: the compiler then keeps them in vector registers
+        let mut out = [0.0; W];
         for i in 0..W {
             low[i] = fmin(low[i], frame[i]);
-            frame[i] = low[i] + df;
         }
+        for i in 0..W {
+            out[i] = low[i] + df;
+        }
+        *frame = out;
+    }
+}
+
+/// `n` lanes in chunks of 16, 8, 4 and 1 (the widths a scan is compiled for): `(w, lane)`
+/// for the chunk of `w` lanes from `lane`.
+fn chunks(n: usize) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = (0..n / 16).map(|q| (16, 16 * q)).collect();
+    let mut lane = 16 * (n / 16);
+    for w in [8, 4] {
+        if n - lane >= w {
+            out.push((w, lane));
+            lane += w;
+        }
+    }
+    out.extend((lane..n).map(|l| (1, l)));
+    out
+}
+
+/// [`scan`] with advances of up to `J` frames (`ring` holds `2 (J + 2) W` values): frame `f`
+/// the least cost of frames `f - J ..= f` (clipped at frame 0) before this sample plus its
+/// distance, frame 0 also from the entry. The frames go in blocks of `w = J + 1` (van Herk,
+/// Gil and Werman): the window of frame `qw + r` is the suffix of block `q - 1` from its
+/// frame `r + 1` and the prefix of block `q` up to `r`, so each cell costs three minima
+/// whatever `J`. A block's suffix minima are taken before its cells are overwritten.
+#[inline(always)]
+fn scan_window<const W: usize>(
+    cells: &mut [f64],
+    n: usize,
+    lane: usize,
+    entry: &[f64],
+    dj: &[f64],
+    ring: &mut [f64],
+) {
+    let inf = f64::INFINITY;
+    let w = ring.len() / (2 * W) - 1; // the window, J + 1 frames
+    let (mut before, mut this) = ring.split_at_mut((w + 1) * W);
+    before.fill(inf); // the frames before the first
+    this[w * W..].fill(inf); // past a block's end: nothing
+    let len = dj.len();
+    let stay: [f64; W] = cells[lane..lane + W].try_into().expect("W lanes"); // frame 0
+    let mut start = 0;
+    while start < len {
+        let stop = (start + w).min(len);
+        // this block's suffix minima, before the sample's costs replace its cells
+        let mut high = [inf; W];
+        for f in (start..stop).rev() {
+            let at = f * n + lane;
+            let frame: &[f64; W] = cells[at..at + W].try_into().expect("W lanes");
+            let slot = (f - start) * W;
+            let keep: &mut [f64; W] = (&mut this[slot..slot + W]).try_into().expect("W lanes");
+            for i in 0..W {
+                high[i] = fmin(high[i], frame[i]);
+            }
+            *keep = high;
+        }
+        let mut low = [inf; W];
+        for (r, f) in (start..stop).enumerate() {
+            let at = f * n + lane;
+            let frame: &mut [f64; W] = (&mut cells[at..at + W]).try_into().expect("W lanes");
+            let tail: &[f64; W] = before[(r + 1) * W..(r + 2) * W]
+                .try_into()
+                .expect("W lanes");
+            let df = dj[f];
+            // whole-array steps: the compiler then keeps them in vector registers (written
+            // lane by lane, it kept each lane's minimum in its own scalar register)
+            let mut out = [0.0; W];
+            for i in 0..W {
+                low[i] = fmin(low[i], frame[i]);
+            }
+            for i in 0..W {
+                out[i] = fmin(tail[i], low[i]) + df;
+            }
+            *frame = out;
+        }
+        if start == 0 {
+            let entry: &[f64; W] = entry[lane..lane + W].try_into().expect("W lanes");
+            for i in 0..W {
+                // frame 0: the entry, or staying (its window is that frame alone)
+                cells[lane + i] = fmin(entry[i], stay[i]) + dj[0];
+            }
+        }
+        std::mem::swap(&mut before, &mut this);
+        start = stop;
     }
 }
