@@ -1325,18 +1325,30 @@ mod tests {
             let classes: Vec<usize> = (0..ys.len()).map(|j| j % c).collect();
             let longest = ys.iter().map(|y| y.nrows()).max().unwrap();
             let xs = x.as_slice().unwrap();
-            // per template: its own pace, from 2 (the classic pattern) to every frame
+            // per template: its own pace, from 2 (the classic pattern) to every frame; the
+            // windows of 3 to 8 frames (the registers' kernel up to 7, the general one above)
             let paces: Vec<usize> = (0..ys.len())
                 .map(|j| [2, 3, 5, usize::MAX][(j + case) % 4])
                 .collect();
             for occurrence in [Occurrence::Once, Occurrence::Subset] {
-                let chains =
-                    [usize::MAX, longest - 1, longest + 5, longest - 2, 2, 3].map(|advance| {
-                        (
-                            format!("J={advance}"),
-                            Chain::of(occurrence, &views, &classes, c).advancing(advance),
-                        )
-                    });
+                let chains = [
+                    usize::MAX,
+                    longest - 1,
+                    longest + 5,
+                    longest - 2,
+                    2,
+                    3,
+                    4,
+                    5,
+                    6,
+                    7,
+                ]
+                .map(|advance| {
+                    (
+                        format!("J={advance}"),
+                        Chain::of(occurrence, &views, &classes, c).advancing(advance),
+                    )
+                });
                 let each = Chain::of(occurrence, &views, &classes, c).advancing_each(&paces);
                 for (what, chain) in chains.into_iter().chain([(format!("J={paces:?}"), each)]) {
                     assert!(Lanes::of(&chain).is_some(), "case {case}: the lanes apply");
@@ -1349,7 +1361,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(compared, 84);
+        assert_eq!(compared, 132);
         // chains with one row per template (a known order, the repeat chain) keep the rows
         let ys = [mk(8, 2, 1), mk(9, 2, 2)];
         let views: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
