@@ -9,7 +9,9 @@ the voted ``order``), which reproduces the core's default to the digit (rule ``m
 
 * ``main``:  the vote at any speed, the chain at the paces (the default);
 * ``paces``: the vote at the paces too;
-* ``none``:  no vote, the exact chain at the automatic stride (at the paces).
+* ``none``:  no vote, the exact chain at the automatic stride (at the paces);
+* ``auto``:  the order of the exact chain at the automatic stride at any speed, the chain
+  in that order at the paces (the vote's resolutions replaced by the automatic one).
 
     python research/vote_paces.py table [--rules main,paces,none]
     python research/vote_paces.py handwriting --seeds 4 5 6 [--paths same|any] [--rules ...]
@@ -57,6 +59,7 @@ RULES = {
     "main": lambda demo, subs: voted(demo, subs, math.inf),
     "paces": lambda demo, subs: voted(demo, subs, None),
     "none": lambda demo, subs: None,
+    "auto": lambda demo, subs: _exact_order(demo, subs, None, math.inf),
 }
 
 
@@ -98,7 +101,7 @@ def handwriting(rules, seeds, paths):
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("what", choices=["table", "handwriting"])
-    p.add_argument("--rules", default="main,paces,none")
+    p.add_argument("--rules", default="main,paces,none,auto")
     p.add_argument("--seeds", type=int, nargs="+", default=[4, 5, 6, 7, 8, 9, 10])
     p.add_argument("--paths", choices=["any", "same"], default="same")
     a = p.parse_args()
