@@ -160,18 +160,18 @@ def library(max_advance=None, one=False, why=False):
                 took.append(int(np.sum(seg.labels == ci)))
             means.append(np.mean(accs))
             row.append(f"{c} {np.mean(accs):.1f}" + ("" if one else f" ({took[0]} taken)"))
-            if why and took[0]:
-                whys.append(_why(task, c, d, labels[keep], subs, data.classes, kw))
+            if why and not one and took[0]:  # all demos: `seg` is the one segmentation
+                whys.append(_why(task, c, d, labels[keep], subs, data.classes, kw, seg))
         print(f"{task} without: " + ", ".join(row), flush=True)
     print(f"mean {np.mean(means):.1f} over {len(means)} cuts")
     for line in whys:
         print(line)
 
 
-def _why(task, cut, demo, truth, subs, classes, kw):
-    """What the cut class's templates took in `demo`, and what the chain found costs against
-    the cheapest chain in the true order (the costs are the warped sums of squared distances)."""
-    seg = pfcs.segment(demo, subs, **kw)
+def _why(task, cut, demo, truth, subs, classes, kw, seg):
+    """What the cut class's templates took in `demo` (segmented as `seg`), and what that
+    chain costs against the cheapest chain in the true order (the costs are the warped sums
+    of squared distances)."""
     order = [classes[truth[0]]] + [classes[b] for a, b in zip(truth, truth[1:]) if a != b]
     best = pfcs.segment(demo, subs, order=order, **kw)
     cost = lambda g: -sum(s.score for s in g.segments)  # noqa: E731

@@ -1325,8 +1325,8 @@ mod tests {
             let classes: Vec<usize> = (0..ys.len()).map(|j| j % c).collect();
             let longest = ys.iter().map(|y| y.nrows()).max().unwrap();
             let xs = x.as_slice().unwrap();
-            // per template: its own pace, from 2 (the classic pattern) to every frame; the
-            // windows of 3 to 8 frames (the registers' kernel up to 7, the general one above)
+            // per template: its own pace, from 2 (the classic pattern) to every frame; and
+            // one advance for all, windows of 3 to 8 frames among them
             let paces: Vec<usize> = (0..ys.len())
                 .map(|j| [2, 3, 5, usize::MAX][(j + case) % 4])
                 .collect();

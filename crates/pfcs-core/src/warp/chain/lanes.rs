@@ -88,7 +88,7 @@ impl Lanes {
     }
 
     /// The scratch [`scan_window`] keeps: two blocks of the widest window, 16 lanes.
-    fn ring_len(&self) -> usize {
+    fn scratch_len(&self) -> usize {
         let span = self.groups.iter().filter_map(|g| g.advance).max();
         span.map_or(0, |j| 2 * (j + 2) * 16)
     }
@@ -111,7 +111,7 @@ impl Chain {
         let mut end_cost = Vec::with_capacity(t * states);
         let mut end_row = Vec::with_capacity(t * states);
         let mut entry = vec![inf; lanes.widest];
-        let mut ring = vec![inf; lanes.ring_len()];
+        let mut scratch = vec![inf; lanes.scratch_len()];
         let every = Cancel::every(lanes.cells + dist.len());
         for k in 0..t {
             if k % every == 0 && self.cancel.is_cancelled() {
@@ -139,14 +139,17 @@ impl Chain {
                         (None, 8) => scan::<8>(cells, n, lane, entry, dj),
                         (None, 4) => scan::<4>(cells, n, lane, entry, dj),
                         (None, _) => scan::<1>(cells, n, lane, entry, dj),
-                        (Some(j), w) => {
-                            let ring = &mut ring[..2 * (j + 2) * w];
-                            match w {
-                                16 => scan_window::<16>(cells, n, lane, entry, dj, ring),
-                                8 => scan_window::<8>(cells, n, lane, entry, dj, ring),
-                                4 => scan_window::<4>(cells, n, lane, entry, dj, ring),
-                                _ => scan_window::<1>(cells, n, lane, entry, dj, ring),
-                            }
+                        (Some(j), 16) => {
+                            scan_window::<16>(cells, n, lane, entry, dj, j, &mut scratch)
+                        }
+                        (Some(j), 8) => {
+                            scan_window::<8>(cells, n, lane, entry, dj, j, &mut scratch)
+                        }
+                        (Some(j), 4) => {
+                            scan_window::<4>(cells, n, lane, entry, dj, j, &mut scratch)
+                        }
+                        (Some(j), _) => {
+                            scan_window::<1>(cells, n, lane, entry, dj, j, &mut scratch)
                         }
                     }
                 }
@@ -210,7 +213,7 @@ fn chunks(n: usize) -> Vec<(usize, usize)> {
     out
 }
 
-/// [`scan`] with advances of up to `J` frames (`ring` holds `2 (J + 2) W` values): frame `f`
+/// [`scan`] with advances of up to `J` frames (`scratch` holds at least `2 (J + 2) W` values): frame `f`
 /// the least cost of frames `f - J ..= f` (clipped at frame 0) before this sample plus its
 /// distance, frame 0 also from the entry. The frames go in blocks of `w = J + 1` (van Herk,
 /// Gil and Werman): the window of frame `qw + r` is the suffix of block `q - 1` from its
@@ -223,11 +226,12 @@ fn scan_window<const W: usize>(
     lane: usize,
     entry: &[f64],
     dj: &[f64],
-    ring: &mut [f64],
+    jmax: usize,
+    scratch: &mut [f64],
 ) {
     let inf = f64::INFINITY;
-    let w = ring.len() / (2 * W) - 1; // the window, J + 1 frames
-    let (mut before, mut this) = ring.split_at_mut((w + 1) * W);
+    let w = jmax + 1; // the window
+    let (mut before, mut this) = scratch[..2 * (w + 1) * W].split_at_mut((w + 1) * W);
     before.fill(inf); // the frames before the first
     this[w * W..].fill(inf); // past a block's end: nothing
     let len = dj.len();
