@@ -4,6 +4,8 @@
     python research/generalisation.py strides     [--mode once]
     python research/generalisation.py library     [--max-advance N] [--one] [--why]
     python research/generalisation.py named       [--max-advance N]
+    python research/generalisation.py long        [--seeds 2 3] [--words 8] [--shapes 6 9 16 24]
+    python research/generalisation.py chained     [--max-advance N]
 
 handwriting: LASA words of 3 shapes (pfcs.experiments.handwriting.speed_words with
 connecting strokes: every shape at its own speed, U(0.7, 1.4)), templates as recorded
@@ -38,6 +40,22 @@ demonstrations of each class for k = 1..4 (5, 10, 15, 20 sub-tasks; above 12 the
 found by the relaxation), segmented by the default (and with `order="exact"` where that
 runs); a label is right where its sub-task's class is the sample's. Against the same
 templates given as one list per class (98.4 / 98.3 / 98.4 / 99.0 with all four).
+
+long: longer handwriting words and a larger library: words of 6, 9, 16, 24 shapes (with
+connecting strokes and speed changes, as above), templates on the word's path, and three
+templates of shapes the word does not contain (unused_template_words(..., shapes_per_word=n,
+unused=3)); so 9, 12, 19, 27 sub-tasks (above 12 the relaxation). Prints the default's mean
+fraction right, the same with the writing order given (order=...), and with order="exact"
+where that runs; and for the words below 0.97 how many of the chains found cost no more than
+the cheapest chain in the true order at the same advance (the objective, not the search,
+is then what goes wrong).
+
+chained: a task of 20 sub-tasks on real recordings: the four table-setting recordings one
+after another (each one's positions moved to start where the one before ends; their
+gripper-derived ground truth), in three orders of the recordings, segmented by a library of
+20 sub-tasks, every demonstration one of its own name ("plate#0", ...; each used once, each
+class four times; above 12 sub-tasks: the relaxation). A label is right where its
+sub-task's class is the sample's.
 """
 
 from __future__ import annotations
@@ -209,11 +227,69 @@ def named(max_advance=None):
                   + " / ".join(f"{a:.1f}" for a in accs) + f", mean {np.mean(accs):.1f}", flush=True)
 
 
+def long(seeds, n_words, sizes):
+    from pfcs.experiments.handwriting import shapes_right, unused_template_words
+
+    cost = lambda g: -sum(s.score for s in g.segments)  # noqa: E731
+    for n in sizes:
+        exact = n + 3 <= 12
+        # the advance the default's chain runs at: each template's pace where the chain is
+        # exact, 2 where the relaxation searches (the true order's chain compared at it)
+        at = {} if exact else {"max_advance": 2}
+        for seed in seeds:
+            accs, given, alone, cheaper, wrong, less = [], [], [], 0, 0, []
+            for w, t in unused_template_words(n_words, seed, paths="same", shapes_per_word=n, unused=3):
+                seg = pfcs.segment(w.demo, t)
+                true = pfcs.segment(w.demo, t, order=list(w.classes), **at)
+                accs.append(shapes_right(w, seg))
+                given.append(shapes_right(w, pfcs.segment(w.demo, t, order=list(w.classes))))
+                if exact:
+                    alone.append(shapes_right(w, pfcs.segment(w.demo, t, order="exact")))
+                if accs[-1] < 0.97:
+                    wrong += 1
+                    cheaper += cost(seg) <= cost(true) * (1 + 1e-9)
+                    less.append(cost(seg) / cost(true))
+            print(f"{n} shapes + 3 unused ({n + 3} sub-tasks), seed {seed}, {n_words} words: default "
+                  f"{np.mean(accs):.3f} (min {np.min(accs):.3f}), order given {np.mean(given):.3f}"
+                  + (f", order='exact' {np.mean(alone):.3f}" if exact else "")
+                  + f"; {wrong} words below 0.97, {cheaper} of them with the chain found no dearer "
+                    "than the true order's" + (f" (found / true order's cost {min(less):.3f}-{max(less):.3f})" if less else ""),
+                  flush=True)
+
+
+def chained(max_advance=None):
+    from pfcs import evaluate, io
+    from pfcs.experiments import gripper_labels
+
+    data = io.load_table_setting()
+    truths = gripper_labels.all_truth(data)
+    chans = ("position", "gripper_log")
+    stems = {c: sorted(data.subtasks_of(c)) for c in data.classes}
+    tasks = sorted(truths)
+    lib = {f"{c}#{i}": data.channels(stems[c][i], chans) for c in data.classes for i in range(4)}
+    kw = {} if max_advance is None else {"max_advance": max_advance}
+    accs = []
+    for perm in ([0, 1, 2, 3], [3, 2, 1, 0], [1, 3, 0, 2]):
+        parts = [data.channels(tasks[i], chans) for i in perm]
+        pos = [parts[0]["position"]]
+        for q in parts[1:]:
+            pos.append(q["position"] - q["position"][0] + pos[-1][-1])
+        demo = {"position": np.concatenate(pos), "gripper_log": np.concatenate([q["gripper_log"] for q in parts])}
+        truth = np.concatenate([truths[tasks[i]].labels(data.classes) for i in perm])
+        seg = pfcs.segment(demo, lib, **kw)
+        by_class = np.array([data.classes.index(seg.names[i].split("#")[0]) for i in seg.labels])
+        accs.append(100 * evaluate.accuracy(by_class, truth, data.classes).overall)
+        print(f"recordings {' '.join(tasks[i][-3:] for i in perm)} ({len(truth)} samples): {accs[-1]:.1f}, "
+              f"{len(seg.segments)} segments", flush=True)
+    print(f"mean {np.mean(accs):.1f}")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=["handwriting", "strides", "library", "named"])
+    p.add_argument("what", choices=["handwriting", "strides", "library", "named", "long", "chained"])
     p.add_argument("--seeds", type=int, nargs="+", default=[2, 3])
-    p.add_argument("--words", type=int, default=40)
+    p.add_argument("--words", type=int, default=None, help="handwriting: 40, long: 8")
+    p.add_argument("--shapes", type=int, nargs="+", default=[6, 9, 16, 24], help="long: shapes per word")
     p.add_argument("--mode", default=None)
     p.add_argument("--paths", choices=["any", "same"], nargs="+", default=["any", "same"],
                    help="handwriting: templates any other demonstration of their shape (the test as filed) "
@@ -221,12 +297,16 @@ def main():
     p.add_argument("--breakdown", action="store_true",
                    help="handwriting: also words with / without Multi_Models shapes, and the order given")
     p.add_argument("--max-advance", type=lambda v: math.inf if v == "inf" else int(v), default=None,
-                   help="library, named: max_advance for pfcs.segment (default: the default's)")
+                   help="library, named, chained: max_advance for pfcs.segment (default: the default's)")
     p.add_argument("--one", action="store_true", help="library: one demonstration per class (every 97th choice)")
     p.add_argument("--why", action="store_true", help="library: the costs behind every cut whose class took samples")
     a = p.parse_args()
     if a.what == "handwriting":
-        handwriting(a.seeds, a.words, a.mode, a.breakdown, a.paths)
+        handwriting(a.seeds, a.words or 40, a.mode, a.breakdown, a.paths)
+    elif a.what == "long":
+        long(a.seeds, a.words or 8, a.shapes)
+    elif a.what == "chained":
+        chained(a.max_advance)
     elif a.what == "library":
         library(a.max_advance, a.one, a.why)
     elif a.what == "named":

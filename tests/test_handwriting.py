@@ -144,6 +144,28 @@ def test_same_path_templates_change_only_those_on_another_path():
         unused_template_words(1, 2, paths="other")
 
 
+def test_longer_words_and_more_unused_templates():
+    from pfcs.experiments.handwriting import unused_template_words
+
+    filed = unused_template_words(6, 2)
+    # the defaults are the test as filed: one unused template, three shapes
+    for (w, t), (v, u) in zip(filed, unused_template_words(6, 2, shapes_per_word=3, unused=1)):
+        np.testing.assert_array_equal(w.demo, v.demo)
+        assert list(t) == list(u) and all(np.array_equal(t[k], u[k]) for k in t)
+    for w, t in unused_template_words(4, 2, paths="same", shapes_per_word=7, unused=3):
+        assert len(w.classes) == 7 and len(set(w.classes)) == 7
+        extra = [k for k in t if k not in w.classes]
+        assert len(t) == 10 and len(extra) == 3
+        for k in extra:  # each a recording of its shape, as recorded
+            assert any(np.array_equal(t[k], d) for d in lasa_demos(k))
+    for w, t in unused_template_words(2, 2, unused=0):
+        assert sorted(t) == sorted(w.classes)
+    with pytest.raises(ValueError, match="distinct shapes"):
+        unused_template_words(1, 2, shapes_per_word=28, unused=3)
+    with pytest.raises(ValueError, match="non-negative"):
+        unused_template_words(1, 2, unused=-1)
+
+
 def test_word_segments_are_contiguous_and_continuous():
     word = make_word(SHAPES3, np.random.default_rng(3))
     assert isinstance(word, Word)

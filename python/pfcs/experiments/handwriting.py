@@ -596,7 +596,7 @@ def speed_words(
 
 
 def unused_template_words(
-    n_words: int, seed: int, *, paths: str = "any"
+    n_words: int, seed: int, *, paths: str = "any", shapes_per_word: int = 3, unused: int = 1
 ) -> List[Tuple[Word, Dict[str, np.ndarray]]]:
     """Issue 16's handwriting test: :func:`speed_words` with connecting strokes, each word's
     templates (other demonstrations, as recorded) plus one demonstration of a shape the word
@@ -610,19 +610,32 @@ def unused_template_words(
     by ``numpy.random.default_rng(3000 + seed)``, from the other demonstrations on the
     word's path; everything else (the words, the other templates, the unused shape) is as
     with ``"any"``.
+
+    ``shapes_per_word`` and ``unused`` (the number of templates of shapes the word does not
+    contain, each drawn as the one above, shape then demonstration, from the shapes left)
+    make longer words and larger libraries; with the defaults (3 and 1) the words and
+    templates are those of the test as filed.
     """
     if paths not in ("any", "same"):
         raise ValueError(f"paths must be 'any' or 'same', got {paths!r}")
+    if not isinstance(unused, (int, np.integer)) or isinstance(unused, bool) or unused < 0:
+        raise ValueError(f"unused must be a non-negative integer, got {unused!r}")
+    if unused + shapes_per_word > len(LASA_SHAPES):
+        raise ValueError(
+            f"{shapes_per_word} shapes per word and {unused} unused need {shapes_per_word + unused} "
+            f"distinct shapes; LASA has {len(LASA_SHAPES)}"
+        )
     rng = np.random.default_rng(seed)
     prng = np.random.default_rng(3000 + int(seed))
     out = []
-    for w in speed_words(n_words, seed=seed, connect=True):
+    for w in speed_words(n_words, seed=seed, shapes_per_word=shapes_per_word, connect=True):
         if paths == "same":
             w = _on_the_word_s_paths(w, prng)
         templates = dict(w.templates)
-        pool = [s for s in LASA_SHAPES if s not in templates]
-        extra = pool[rng.integers(0, len(pool))]
-        templates[extra] = lasa_demos(extra)[rng.integers(0, LASA_DEMOS_PER_SHAPE)]
+        for _ in range(int(unused)):
+            pool = [s for s in LASA_SHAPES if s not in templates]
+            extra = pool[rng.integers(0, len(pool))]
+            templates[extra] = lasa_demos(extra)[rng.integers(0, LASA_DEMOS_PER_SHAPE)]
         out.append((w, templates))
     return out
 
