@@ -220,11 +220,16 @@ def named(max_advance=None):
             for task in sorted(truths):
                 demo, truth = data.channels(task, chans), truths[task].labels(data.classes)
                 seg = pfcs.segment(demo, lib, **kw, **extra)
-                by_class = np.array([data.classes.index(seg.names[i].split("#")[0]) for i in seg.labels])
-                accs.append(100 * evaluate.accuracy(by_class, truth, data.classes).overall)
+                accs.append(100 * evaluate.accuracy(_by_class(seg, data.classes), truth, data.classes).overall)
             how = "order='exact'" if extra else "default"
             print(f"{len(lib)} sub-tasks (the first {k} demonstrations of each class), {how}: "
                   + " / ".join(f"{a:.1f}" for a in accs) + f", mean {np.mean(accs):.1f}", flush=True)
+
+
+def _by_class(seg, classes):
+    """Per sample the class index of the sub-task ``seg`` labels it with (sub-tasks named
+    "CLASS#i", as `named` and `chained` build them)."""
+    return np.array([classes.index(seg.names[i].split("#")[0]) for i in seg.labels])
 
 
 def long(seeds, n_words, sizes):
@@ -242,7 +247,8 @@ def long(seeds, n_words, sizes):
                 seg = pfcs.segment(w.demo, t)
                 true = pfcs.segment(w.demo, t, order=list(w.classes), **at)
                 accs.append(shapes_right(w, seg))
-                given.append(shapes_right(w, pfcs.segment(w.demo, t, order=list(w.classes))))
+                # the order given at the default's own advance (the paces): `true` where exact
+                given.append(shapes_right(w, pfcs.segment(w.demo, t, order=list(w.classes)) if at else true))
                 if exact:
                     alone.append(shapes_right(w, pfcs.segment(w.demo, t, order="exact")))
                 if accs[-1] < 0.97:
@@ -277,8 +283,7 @@ def chained(max_advance=None):
         demo = {"position": np.concatenate(pos), "gripper_log": np.concatenate([q["gripper_log"] for q in parts])}
         truth = np.concatenate([truths[tasks[i]].labels(data.classes) for i in perm])
         seg = pfcs.segment(demo, lib, **kw)
-        by_class = np.array([data.classes.index(seg.names[i].split("#")[0]) for i in seg.labels])
-        accs.append(100 * evaluate.accuracy(by_class, truth, data.classes).overall)
+        accs.append(100 * evaluate.accuracy(_by_class(seg, data.classes), truth, data.classes).overall)
         print(f"recordings {' '.join(tasks[i][-3:] for i in perm)} ({len(truth)} samples): {accs[-1]:.1f}, "
               f"{len(seg.segments)} segments", flush=True)
     print(f"mean {np.mean(accs):.1f}")
