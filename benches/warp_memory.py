@@ -2,7 +2,7 @@
 against the measured peak (issue 17).
 
 Picks the longest demonstration whose default call (``pfcs.segment(x, subs)``: the
-features, the vote, the chain in the voted order) the formula puts at ``--gib`` GiB (by
+features, the exact chain at the automatic stride) the formula puts at ``--gib`` GiB (by
 default the memory available now, less the input and a margin, since a call is checked
 against what is available when it starts: the largest case the formula allows here), runs it in a fresh process and reports the peak resident memory the
 call added (``ru_maxrss`` after it, less before it; the input is made in place before) next
@@ -55,7 +55,7 @@ def formula(t: int, d: int, c: int, length: int) -> int:
     x = np.broadcast_to(np.float64(0.5), (t, d))
     ys = [np.zeros((length, d)) for _ in range(c)]
     try:
-        _pfcs.warp(x, ys, list(range(c)), None, "subset", 0, None, features="auto", vote=True, memory_limit=1)
+        _pfcs.warp(x, ys, list(range(c)), None, "subset", 0, None, features="auto", fixed_resolution=True, memory_limit=1)
     except MemoryError as e:
         return int(str(e).split()[2])
     raise AssertionError("a one-byte limit was not refused")

@@ -114,28 +114,17 @@ def test_the_default_refuses_a_huge_demonstration_at_once():
     assert time.perf_counter() - t0 < 1.0
 
 
-def test_the_vote_runs_at_the_advance_asked_for_and_the_chain_at_the_paces():
-    """The default votes on the order with the exact chains at 1.5, 2 and 2.5 times the
-    automatic stride at any speed, not at each template's own pace (warp_segmenter's module
-    docs: the table's figures and speed favour it), then warps that order at the paces."""
-    import math
-    from collections import Counter
-
+def test_the_default_is_the_exact_chain_at_the_automatic_stride_and_the_stream_gives_it():
+    """No vote over resolutions (warp_segmenter's module docs: the vote's resolutions were
+    chosen on one recording and lose held out): the default's chain is `order="exact"` at
+    the automatic stride, and the stream, pushed the word in pieces, returns the same
+    segments. Word 26 is one where the old vote put WShape first, the exact chain LShape."""
     from pfcs.experiments.handwriting import unused_template_words
 
-    def voted(w, t, max_advance):
-        s0 = pfcs.WarpStream(t).stride  # the automatic stride
-        keys = [tuple(s.name for s in pfcs.segment(w.demo, t, order="exact", stride=round(s0 * k),
-                                                   max_advance=max_advance).segments)
-                for k in (1.5, 2.0, 2.5)]
-        count = Counter(keys)
-        return next(k for k in keys if count[k] == max(count.values()))
-
-    differ = 0
-    key = lambda seg: [(s.name, s.start, s.stop) for s in seg.segments]  # noqa: E731
+    key = lambda segs: [(s.name, s.start, s.stop) for s in segs]  # noqa: E731
     for w, t in unused_template_words(30, 4, paths="same")[20:30]:
-        default = key(pfcs.segment(w.demo, t))
-        # the chain in the any-speed vote's order, at the paces (a given order may skip one)
-        assert default == key(pfcs.segment(w.demo, t, order=list(voted(w, t, math.inf))))
-        differ += default != key(pfcs.segment(w.demo, t, order=list(voted(w, t, None))))
-    assert differ >= 1  # word 26: voted at the paces LShape first, at any speed WShape
+        default = key(pfcs.segment(w.demo, t).segments)
+        assert default == key(pfcs.segment(w.demo, t, order="exact").segments)
+        stream = pfcs.WarpStream(t)
+        online = [s for k in range(0, len(w.demo), 97) for s in stream.push(w.demo[k:k + 97])]
+        assert default == key(online + stream.finish())

@@ -143,7 +143,8 @@ def test_a_call_after_an_interrupted_one_is_right_paper():
 def test_interrupting_repeatedly_leaks_no_memory():
     resource = pytest.importorskip("resource")
     x = walk(400_000, 3, 5)
-    subs = {"a": x[5000:5060].copy(), "b": x[9000:9070].copy()}
+    # three sub-tasks: the default's chain takes about 0.5 s, well past the interrupt
+    subs = {"a": x[5000:5060].copy(), "b": x[9000:9070].copy(), "c": x[20000:20050].copy()}
     for _ in range(2):  # the allocator's pools reach their size
         _interrupted(lambda: pfcs.segment(x, subs), after=0.2)
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss

@@ -24,7 +24,7 @@ def chans(a):
 
 
 CASES = {
-    "warp default (subset, vote)": lambda: pfcs.segment(BIG, SUBS),
+    "warp default (subset, automatic stride)": lambda: pfcs.segment(BIG, SUBS),
     "warp once": lambda: pfcs.segment(BIG, SUBS, mode="once"),
     "warp repeat": lambda: pfcs.segment(BIG, SUBS, mode="repeat"),
     "warp order": lambda: pfcs.segment(BIG, SUBS, order=["c", "a"]),
@@ -74,7 +74,7 @@ def test_the_warp_formula_is_what_refuses():
 
     x = RNG.standard_normal((20_000, 3)).cumsum(axis=0)
     ys = [x[100:160].copy(), x[5000:5070].copy(), x[9000:9050].copy()]
-    run = lambda limit: _pfcs.warp(x, ys, [0, 1, 2], None, "subset", 0, None, features="auto", vote=True, memory_limit=limit)  # noqa: E731
+    run = lambda limit: _pfcs.warp(x, ys, [0, 1, 2], None, "subset", 0, None, features="auto", fixed_resolution=True, memory_limit=limit)  # noqa: E731
     with pytest.raises(MemoryError) as info:
         run(1)
     need = int(str(info.value).split()[2])
@@ -82,14 +82,11 @@ def test_the_warp_formula_is_what_refuses():
     with pytest.raises(MemoryError):
         run(need - 1)
     # T samples (stride 1: the shortest template is under 64 samples), C = 3 classes,
-    # d = 3: the features, then the largest pass: the vote at stride 2 (2^C states) or the
-    # chain in the voted order (C + 1 states, a running minimum).
+    # d = 3: the features, then the exact chain at the automatic stride (2^C states).
     t, d, frames = len(x), 3, sum(len(y) for y in ys)
     features = 8 * (t + frames) * d
-    n2, f2 = -(-t // 2), sum(-(-len(y) // 2) for y in ys)
-    vote = 8 * ((n2 + 2 * f2) * d + f2 + 2 * f2 * 4 + 3 * n2 * 8)
-    chain = 8 * ((t + 2 * frames) * d + frames + 2 * frames + 4 * t * 4)
-    assert need == features + max(vote, chain)
+    chain = 8 * ((t + 2 * frames) * d + frames + 2 * frames * 4 + 3 * t * 8)
+    assert need == features + chain
 
 
 def test_the_limit_is_the_memory_available_now(tmp_path):

@@ -352,7 +352,7 @@ def test_max_advance_finds_sub_tasks_whose_templates_idle_longer():
     demo = np.concatenate(parts)
     truth = np.repeat([0, 1, 2], 40)
     classic = pfcs.segment(demo, subs, max_advance=2)
-    assert [s.name for s in classic.segments] == ["up", "back"]  # "right" left out
+    assert len(classic.segments) == 2  # one sub-task left out (which: the exact chain's choice)
     for advance in (4, 7, math.inf, None):
         seg = pfcs.segment(demo, subs, max_advance=advance)
         assert [s.name for s in seg.segments] == ["right", "up", "back"], advance

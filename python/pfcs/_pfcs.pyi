@@ -55,7 +55,7 @@ def warp(
     runner_up: bool = True,
     features: str = "raw",
     channels: Optional[list[tuple[int, int]]] = None,
-    vote: bool = False,
+    fixed_resolution: bool = False,
     memory_limit: Optional[int] = None,
     costs: bool = True,
     max_advance: Optional[int] = None,

@@ -8,7 +8,7 @@ each segment is returned once no continuation of the recording can change it.
 
 What it returns, pushed in any chunks, is what ``pfcs.segment(recording, subtasks,
 order=...)`` returns offline with the order known, or with ``mode="repeat"`` (the same
-segments; the stream takes no vote over the order and gives no confidences, which need the
+segments; the stream gives no confidences, which need the
 whole recording). With the order unknown it solves the chain exactly, as offline, up to 12
 sub-tasks. ``max_delay`` bounds how long a segment may wait (fixed-lag decoding), at the
 price of optimality.

@@ -293,9 +293,10 @@ def segment(
         the order they are performed, if known (each at most once; with ``"once"`` every
         sub-task); the chain then follows it (``"subset"`` may leave any out), which is
         exact and fast for any number of sub-tasks. By default (None) the order is found:
-        for up to 12 sub-tasks it is the majority of the exact chains at 1.5, 2 and 2.5
-        times the automatic stride (near ties between chains otherwise flip with the
-        resolution); above 12 by a relaxation that is not guaranteed optimal. ``"exact"``:
+        for up to 12 sub-tasks it is the optimal chain at the automatic stride (a
+        Lagrangian relaxation tried first gives it where its lower bound certifies it, else
+        the exact ``2^C`` programme); above 12 the relaxation's chain, not guaranteed
+        optimal. ``"exact"``:
         the optimal chain at ``stride`` alone.
     max_advance : int or math.inf, optional
         ``"warp"`` only: the most template frames one demonstration block may advance, so
@@ -460,13 +461,13 @@ def _max_advance(value: Any) -> Optional[int]:
 def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, features="auto", channels=None, costs=True,
           max_advance=None) -> Segmentation:
     """The core's ``WarpSegmenter``: the default features per channel, and with the order not
-    given (up to 12 sub-tasks, not 'repeat') the majority order of three resolutions."""
+    given (up to 12 sub-tasks, not 'repeat') the optimal chain at the automatic stride."""
     stride = _stride(stride)
     if isinstance(order, str) and order != "exact":
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
     classes = None if order in (None, "exact") else _order_indices(order, names, mode)
     rows = _pfcs.warp(x, ys, owner, messages, mode, stride, classes, runner_up=costs,
-                      features=features, channels=channels, vote=order is None, memory_limit=_memory.limit(),
+                      features=features, channels=channels, fixed_resolution=order is None, memory_limit=_memory.limit(),
                       costs=costs, max_advance=_max_advance(max_advance))
     labels = np.empty(len(x), dtype=np.int64)
     segments, confidence = [], []

@@ -19,7 +19,7 @@
 //! behind the best ([`WarpStream::with_beam`]). `--stats` prints, at the end, the delays
 //! (samples pushed when a segment was emitted minus its stop), the time per sample and the
 //! records held; `--compare` also segments the whole recording offline (the same chain and
-//! features, without the vote) and prints whether the two are identical and the fraction
+//! features at the same stride) and prints whether the two are identical and the fraction
 //! of samples given the same class (exact stream: a difference is an error).
 
 use std::io::BufRead;
@@ -239,7 +239,7 @@ fn run() -> Result<(), String> {
         let x = Array2::from_shape_vec((demo.len() / d, d), demo).map_err(|e| e.to_string())?;
         let offline = WarpSegmenter {
             warper,
-            vote: false,
+            fixed_resolution: false,
             features: args.features,
             channels: Vec::new(),
         }

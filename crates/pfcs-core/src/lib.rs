@@ -93,5 +93,5 @@ pub use warp::{
     auto_stride, block_mean, Occurrence, WarpSegment, Warper, AUTO_ADVANCE, DEFAULT_MAX_ADVANCE,
     FRAMES_PER_TEMPLATE, MAX_ONCE_CLASSES,
 };
-pub use warp_segmenter::{WarpSegmenter, VOTE_RESOLUTIONS};
+pub use warp_segmenter::WarpSegmenter;
 pub use warp_stream::WarpStream;

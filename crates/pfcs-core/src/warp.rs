@@ -102,9 +102,14 @@ pub struct Warper {
     /// [`MAX_ONCE_CLASSES`], the default); above, Lagrangian relaxation. Lowered only to
     /// compare the two.
     pub exact_classes: usize,
+    /// Whether the exact programme is tried first by the relaxation, for as many rounds as a
+    /// quarter of its work buys: where a round's chain meets the lower bound it is the
+    /// programme's optimum (to a relative `1e-9`; of equal chains it may give another), in
+    /// a fraction of the time. Off only to compare with the programme alone.
+    pub certify: bool,
     /// Whether each segment's [`WarpSegment::runner_up`] (its confidence) is computed: about
     /// as much work again as a repeat chain. Off (`runner_up` is NaN) where only the chain
-    /// is wanted, as when several resolutions vote on its order.
+    /// is wanted, as when the stream or a research script compares chains.
     pub runner_up: bool,
     /// Refuse ([`Error::WarpTooLarge`]) when the working arrays would need more bytes than
     /// this; `None`: only what cannot be addressed. Checked before the data is read.
@@ -148,6 +153,7 @@ impl Default for Warper {
             stride: 0,
             order: None,
             exact_classes: MAX_ONCE_CLASSES,
+            certify: true,
             runner_up: true,
             memory_limit: None,
             cancel: Cancel::never(),
@@ -176,7 +182,7 @@ pub fn block_mean(x: ArrayView2<f64>, s: usize) -> Array2<f64> {
 /// that nothing overflows; exact, so the means are the unscaled ones times it).
 ///
 /// Over the row-major values as flat slices: this runs on the whole demonstration once per
-/// resolution of the vote, and per-row views cost more than the sums.
+/// resolution (the chain's, a finer refinement's), and per-row views cost more than the sums.
 pub(crate) fn block_mean_scaled(x: ArrayView2<f64>, s: usize, f: Scaler) -> Array2<f64> {
     let s = s.max(1);
     let (t, d) = x.dim();
@@ -415,7 +421,6 @@ impl Warper {
         let yv: Vec<ArrayView2<f64>> = ys.iter().map(|y| y.view()).collect();
         let exact = self.exact(n_classes);
         let cancel = &self.cancel;
-        let advance = self.advance(n_classes);
         let each = self.advances_for(n_classes, yv.len());
         let found = match (&self.order, self.occurrence) {
             (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
@@ -426,19 +431,32 @@ impl Warper {
                 .polling(cancel)
                 .advancing_each(&each)
                 .run(x.view()),
-            (None, occurrence) if exact => Chain::of(occurrence, &yv, classes, n_classes)
-                .polling(cancel)
-                .advancing_each(&each)
-                .run(x.view()),
-            (None, occurrence) => relax::search(
-                occurrence,
-                x.view(),
-                &yv,
-                classes,
-                n_classes,
-                cancel,
-                advance,
-            ),
+            // the relaxation first, for the rounds a quarter of the exact programme's work
+            // buys: where it meets its bound its chain is the programme's
+            (None, occurrence) if exact => self
+                .certify
+                .then(|| {
+                    relax::certified(
+                        occurrence,
+                        x.view(),
+                        &yv,
+                        classes,
+                        n_classes,
+                        cancel,
+                        &each,
+                        relax::rounds_before_exact(n_classes),
+                    )
+                })
+                .flatten()
+                .or_else(|| {
+                    Chain::of(occurrence, &yv, classes, n_classes)
+                        .polling(cancel)
+                        .advancing_each(&each)
+                        .run(x.view())
+                }),
+            (None, occurrence) => {
+                relax::search(occurrence, x.view(), &yv, classes, n_classes, cancel, &each)
+            }
         };
         cancel.check()?;
         let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, &each, self.occurrence))?;

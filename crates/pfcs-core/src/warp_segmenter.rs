@@ -1,34 +1,32 @@
-//! pfcs's default method: the [`Warper`] on the features of [`crate::features`], with the
-//! order of the chain, where it is not given, the majority of three resolutions.
+//! pfcs's default method: the [`Warper`] on the features of [`crate::features`], the chain
+//! at the automatic stride whatever stride is asked, a finer one refining its boundaries.
 //!
-//! Why the vote: where two chains explain the demonstration almost equally well, which one
-//! is cheapest flips with the discretisation (on a table-setting task with all
-//! demonstrations, strides 4, 21, 31, 34 and 39 swapped two sub-tasks, 35-58% against 97%
-//! at the automatic stride). The order is therefore the majority of the exact chains at
-//! [`VOTE_RESOLUTIONS`] times the automatic stride, and the chain is then warped in that
-//! order at the stride asked for, which only sets how finely the boundaries are placed.
-//! The resolutions run coarsest first, and once two agree the third cannot change the
-//! majority, so it is skipped; a tie goes to the finest.
+//! Why the automatic stride: where two chains explain the demonstration almost equally
+//! well, which one is cheapest flips with the discretisation (on a table-setting task with
+//! all demonstrations, single warps at strides 4, 21, 31, 34 and 39 swapped two sub-tasks,
+//! 35-58% against 97% at the automatic stride), and boundaries inside a continuous motion
+//! (a release, then the approach to the next object) are near ties too (a single warp at
+//! strides 5 and 28 moved them by up to 450 samples on 1730997735: 96.1 and 93.6% against
+//! 98.5%). So the chain, order and boundaries, is the one of the automatic resolution
+//! (which leaves the shortest template 64 frames), and a finer stride only refines each
+//! boundary within one automatic block (see [`WarpSegmenter::segment`]); the answer is not
+//! a choice of resolution.
 //!
-//! Why the chain is then warped at the automatic stride whatever stride is asked for:
-//! boundaries inside a continuous motion (a release, then the approach to the next object)
-//! are near ties too, and a single warp at another resolution moved them by up to 450
-//! samples (1730997735 at strides 5 and 28: 96.1 and 93.6% against 98.5%). So the chain,
-//! order and boundaries, is the one of the automatic resolution, and a finer stride only
-//! refines each boundary within one automatic block (see [`WarpSegmenter::segment`]).
+//! Why no vote over resolutions: until 2026-12-24 the order was the majority of the exact
+//! chains at 1.5, 2 and 2.5 times the automatic stride (at any speed). Those resolutions
+//! were chosen on one recording, 1730997119, and there the vote helps (one demonstration
+//! per class: 92.5% against 86.0%). On what played no part in choosing it the exact chain
+//! alone is as good or better: the three other recordings (94.5% against 94.2%),
+//! handwriting with an unused template on fresh seeds (0.927 / 0.989 against 0.920 / 0.988,
+//! templates on any path / on the word's path), a library of look-alike sub-tasks (97.7% /
+//! 91.1% against 88.1% / 76.8%); the one loss measured is a library cut (88.5% against
+//! 89.7% over 20 cuts). The stream computes the same chain, so offline and online agree
+//! (docs/beyond.md, "The vote, held out").
 //!
-//! Why the vote runs at the advance asked for (automatic: any speed) and not at each
-//! template's own pace ([`crate::pace`]), which the chain then runs at: it is what the
-//! measurements favour (docs/beyond.md, "The vote runs at any speed"). Voted at the paces,
-//! one demonstration per table-setting class gives 91.8% (93.1% on the three recordings the
-//! vote was not chosen on) against 93.8% (94.2%), and the default took 3.65 times the
-//! paper's COS gaps against 2.4-2.6 when bounded paces ran in the row layout (since
-//! 2026-12-23 they run in the lanes too, `warp/chain/lanes.rs`). Handwriting with an unused
-//! template gains from the paces (0.926 against 0.918 with templates of any path, 0.9797
-//! against 0.9802 on the word's path). The exact chain at the automatic stride alone, no
-//! vote (`order="exact"`), gives 94.5% and 0.927 / 0.982 and takes 3.3-3.5 times COS gaps
-//! with the paces in the lanes (4.7 before; `benches/warp_speed.py`), where the default
-//! takes 2.5-2.7: the open question of docs/beyond.md, "The vote, held out".
+//! Why that costs less than the vote did: the exact programme's optimum is first sought by
+//! the relaxation ([`Warper::certify`]), whose chain is the optimum where it meets its lower
+//! bound; on the table-setting task that takes one or two linear passes in most calls, and
+//! a default call 1.7x the paper's COS gaps against 3.4x for the programme alone.
 
 use std::ops::Range;
 
@@ -44,21 +42,16 @@ use crate::warp::{
     WarpSegment, Warper, AUTO_ADVANCE, MAX_ONCE_CLASSES,
 };
 
-/// Multiples of the automatic stride whose majority decides the order (chosen on the
-/// table-setting task with a published ground truth; (1, 2, 3) gives the same there).
-pub const VOTE_RESOLUTIONS: [f64; 3] = [1.5, 2.0, 2.5];
-
 /// The default segmentation by warping.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct WarpSegmenter {
     /// The engine: occurrence, stride, a known order.
     pub warper: Warper,
     /// With the order not given (and at most [`MAX_ONCE_CLASSES`] classes, not
-    /// [`Occurrence::Repeat`]): the order by the majority of [`VOTE_RESOLUTIONS`], the chain
-    /// at the automatic stride, and a finer [`Warper::stride`] refining its boundaries within
-    /// one automatic block (a coarser one changes nothing); `false` takes the optimal chain
-    /// at the one stride asked for.
-    pub vote: bool,
+    /// [`Occurrence::Repeat`]): the optimal chain at the automatic stride, a finer
+    /// [`Warper::stride`] refining its boundaries within one automatic block (a coarser one
+    /// changes nothing); `false` takes the optimal chain at the one stride asked for.
+    pub fixed_resolution: bool,
     /// What is compared.
     pub features: Features,
     /// The column ranges of the channels; empty: one channel of every column.
@@ -73,7 +66,7 @@ impl Default for WarpSegmenter {
                 max_advance: AUTO_ADVANCE,
                 ..Warper::default()
             },
-            vote: true,
+            fixed_resolution: true,
             features: Features::Auto,
             channels: Vec::new(),
         }
@@ -180,20 +173,9 @@ impl Fine<'_> {
     }
 }
 
-/// `v` rounded to the nearest integer, halves to even (as Python's `round`).
-fn round_half_even(v: f64) -> usize {
-    let r = v.round();
-    let r = if (v - v.trunc()).abs() == 0.5 && r % 2.0 != 0.0 {
-        r - v.signum()
-    } else {
-        r
-    };
-    r.max(1.0) as usize
-}
-
 impl WarpSegmenter {
     /// Explains `demo` as a chain of `templates` (class `classes[i]`), as [`Warper::segment`]
-    /// does, on the default features and with the voted order.
+    /// does, on the default features and at the automatic stride (a finer one refines).
     ///
     /// The same segments for the inputs times any power of two (the features are formed
     /// from the inputs scaled to `[1, 2)`); the costs are those of the features as compared
@@ -256,23 +238,15 @@ impl WarpSegmenter {
         if let Some((_, _, _, changed)) = &transformed {
             warper.advances = own_advances(&warper, n_classes, templates, changed);
         }
-        // one advance for the chain and the refinement (the vote's: below)
+        // one advance for every pass (the chain's, the refinement's)
         warper.max_advance = warper.advance(n_classes);
         let each = warper.advances_for(n_classes, ys.len());
-        let voted = self.votes(n_classes) && !ys.is_empty();
-        if !voted {
+        let fixed = self.fixes_resolution(n_classes) && !ys.is_empty();
+        if !fixed {
             let (segs, k_chain) = warper.chain(x, &ys, classes)?;
             return Ok((segs, k + k_chain));
         }
-        // the passes read the same inputs: checked once
         let checked = check(x, &ys, classes)?;
-        // the order voted at the advances asked for (given, or `max_advance`), not at the
-        // automatic paces (module docs)
-        let vote = Warper {
-            advances: self.warper.advances.clone(),
-            ..warper.clone()
-        };
-        warper.order = self.voted_order(&vote, x, &ys, classes, checked)?;
         let s0 = auto_stride(&ys);
         let asked = if warper.stride == 0 {
             s0
@@ -299,10 +273,8 @@ impl WarpSegmenter {
 
     /// The bytes [`WarpSegmenter::segment`] allocates for a demonstration of `dims`, from
     /// the shapes alone: the features (`8 (T + Σt_i) (d' + h)` with [`Features::Auto`], `d'`
-    /// the [`max_columns`] of the channels, `h` 1 where that adds columns) and the
-    /// largest of the passes' [`Warper::working_bytes`]: the vote's (the order unknown, at
-    /// [`VOTE_RESOLUTIONS`] times the automatic stride) and the chain's (at the stride asked
-    /// for, in the voted order: `C + 1` states).
+    /// the [`max_columns`] of the channels, `h` 1 where that adds columns) and the chain's
+    /// [`Warper::working_bytes`] (at the automatic stride where the resolution is fixed).
     pub fn working_bytes(
         &self,
         dims: (usize, usize),
@@ -320,36 +292,18 @@ impl WarpSegmenter {
             Features::Raw => (0, dims),
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
-        let w = &self.warper;
-        if !self.votes(n_classes) {
-            return features + w.working_bytes(dims, templates, classes);
+        let mut w = self.warper.clone();
+        if self.fixes_resolution(n_classes) {
+            w.stride = auto_stride(templates);
         }
-        let s0 = auto_stride(templates);
-        let vote = VOTE_RESOLUTIONS
-            .iter()
-            .map(|&k| {
-                Warper {
-                    stride: round_half_even(s0 as f64 * k),
-                    order: None,
-                    ..w.clone()
-                }
-                .working_bytes(dims, templates, classes)
-            })
-            .max()
-            .unwrap_or(0);
-        let chain = Warper {
-            order: Some((0..n_classes).collect()),
-            ..w.clone()
-        }
-        .working_bytes(dims, templates, classes);
-        features + vote.max(chain)
+        features + w.working_bytes(dims, templates, classes)
     }
 
-    /// Whether the order is voted on (not given, not `Repeat`, at most
-    /// [`MAX_ONCE_CLASSES`] classes).
-    fn votes(&self, n_classes: usize) -> bool {
+    /// Whether the chain is the automatic stride's (the order not given, not `Repeat`, at
+    /// most [`MAX_ONCE_CLASSES`] classes).
+    pub fn fixes_resolution(&self, n_classes: usize) -> bool {
         self.warper.order.is_none()
-            && self.vote
+            && self.fixed_resolution
             && self.warper.occurrence != Occurrence::Repeat
             && (1..=MAX_ONCE_CLASSES).contains(&n_classes)
     }
@@ -361,58 +315,6 @@ impl WarpSegmenter {
             && demo.nrows() > 0
             && templates.iter().all(|y| y.ncols() == d && y.nrows() > 0)
             && self.channels.iter().all(|r| r.start < r.end && r.end <= d)
-    }
-
-    /// The majority order of `vote`'s exact chains at [`VOTE_RESOLUTIONS`].
-    fn voted_order(
-        &self,
-        vote: &Warper,
-        x: ArrayView2<f64>,
-        ys: &[ArrayView2<f64>],
-        classes: &[usize],
-        checked: (usize, f64),
-    ) -> Result<Option<Vec<usize>>> {
-        let s0 = auto_stride(ys);
-        let mut votes: Vec<(Vec<usize>, usize)> = Vec::new();
-        let mut finest = None;
-        for &k in VOTE_RESOLUTIONS.iter().rev() {
-            let w = Warper {
-                stride: round_half_even(s0 as f64 * k),
-                order: None,
-                runner_up: false,
-                ..vote.clone()
-            };
-            let segs = match w.chain_checked(x, ys, classes, checked) {
-                Ok((segs, _)) => segs,
-                Err(Error::Interrupted) => return Err(Error::Interrupted),
-                Err(_) => continue, // too coarse for this demonstration: no vote
-            };
-            let key: Vec<usize> = segs.iter().map(|s| s.class).collect();
-            let count = match votes.iter_mut().find(|(o, _)| *o == key) {
-                Some((_, n)) => {
-                    *n += 1;
-                    *n
-                }
-                None => {
-                    votes.push((key.clone(), 1));
-                    1
-                }
-            };
-            if count > VOTE_RESOLUTIONS.len() / 2 {
-                return Ok(Some(key)); // a majority already
-            }
-            finest = Some(key);
-        }
-        let Some(finest) = finest else {
-            return Ok(None);
-        };
-        let best = votes.iter().map(|(_, n)| *n).max().unwrap_or(0);
-        Ok(votes
-            .into_iter()
-            .filter(|(_, n)| *n == best)
-            .map(|(o, _)| o)
-            .find(|o| *o == finest)
-            .or(Some(finest)))
     }
 }
 
@@ -537,14 +439,5 @@ mod tests {
             let parts: f64 = fine.iter().map(|g| cost(g.class, g.start, g.stop, s)).sum();
             assert!((total - parts).abs() <= 1e-9 * parts.max(1.0));
         }
-    }
-
-    #[test]
-    fn rounding_is_python_s() {
-        assert_eq!(round_half_even(22.5), 22);
-        assert_eq!(round_half_even(23.5), 24);
-        assert_eq!(round_half_even(7.5), 8);
-        assert_eq!(round_half_even(21.0), 21);
-        assert_eq!(round_half_even(0.4), 1);
     }
 }

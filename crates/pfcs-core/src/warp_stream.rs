@@ -34,8 +34,9 @@
 //!
 //! Not online: the relaxation above [`MAX_ONCE_CLASSES`] classes with the order unknown
 //! (refused), the [`WarpSegment::runner_up`] (NaN here), and the default
-//! [`crate::WarpSegmenter`]'s vote on the order and boundary refinement, which need the
-//! whole recording. The default *features* are online: [`WarpStream::with_features`]
+//! [`crate::WarpSegmenter`]'s boundary refinement at a stride finer than the automatic one,
+//! which needs the whole recording (at the automatic stride the stream gives the default's
+//! chain). The default *features* are online: [`WarpStream::with_features`]
 //! decides them from the templates and transforms each sample as it arrives (first
 //! differences are causal; the scales depend on the templates only).
 //!
@@ -219,7 +220,8 @@ impl WarpStream {
     /// [`Features::Auto`] each channel (`channels`, column ranges; empty: one channel of all
     /// columns) is kept or differenced and scaled as [`crate::invariant`] decides from the templates,
     /// and every pushed sample is transformed on arrival. Equal to
-    /// `WarpSegmenter { vote: false, .. }` offline.
+    /// `WarpSegmenter { fixed_resolution: false, .. }` offline at the same stride (at the
+    /// automatic stride: the default's chain).
     pub fn with_features(
         warper: &Warper,
         templates: &[ArrayView2<f64>],

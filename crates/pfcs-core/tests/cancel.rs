@@ -11,9 +11,9 @@ use pfcs_core::{
 mod common;
 use common::walk;
 
-/// The warp's configurations: every occurrence, a known order, the relaxation, the vote.
+/// The warp's configurations: every occurrence, a known order, the relaxation, the fixed resolution.
 fn warpers(cancel: &Cancel) -> Vec<(&'static str, WarpSegmenter)> {
-    let w = |occurrence, order: Option<Vec<usize>>, exact_classes, vote| WarpSegmenter {
+    let w = |occurrence, order: Option<Vec<usize>>, exact_classes, fixed| WarpSegmenter {
         warper: Warper {
             occurrence,
             order,
@@ -22,7 +22,7 @@ fn warpers(cancel: &Cancel) -> Vec<(&'static str, WarpSegmenter)> {
             cancel: cancel.clone(),
             ..Warper::default()
         },
-        vote,
+        fixed_resolution: fixed,
         ..WarpSegmenter::default()
     };
     vec![
@@ -39,7 +39,7 @@ fn warpers(cancel: &Cancel) -> Vec<(&'static str, WarpSegmenter)> {
         ),
         ("relax", w(Occurrence::Once, None, 0, false)),
         ("relax subset", w(Occurrence::Subset, None, 0, false)),
-        ("vote", w(Occurrence::Subset, None, 12, true)),
+        ("fixed resolution", w(Occurrence::Subset, None, 12, true)),
     ]
 }
 

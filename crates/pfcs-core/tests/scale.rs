@@ -135,12 +135,12 @@ fn the_warp_gives_the_same_chain_at_every_power_of_two() {
         ("relax", warper(Occurrence::Once, None, 0)),
     ] {
         for features in [Features::Raw, Features::Auto] {
-            for (channels, vote) in [(vec![], false), (vec![0..2, 2..3], true)] {
+            for (channels, fixed_resolution) in [(vec![], false), (vec![0..2, 2..3], true)] {
                 configs.push((
                     format!("{name} {features:?} {channels:?}"),
                     WarpSegmenter {
                         warper: w.clone(),
-                        vote,
+                        fixed_resolution,
                         features,
                         channels,
                     },

@@ -54,7 +54,7 @@ fn warp_fingerprint() {
             ("relax subset", Occurrence::Subset, None, 0),
         ] {
             for features in [Features::Auto, Features::Raw] {
-                for vote in [true, false] {
+                for fixed_resolution in [true, false] {
                     let seg = WarpSegmenter {
                         warper: Warper {
                             occurrence,
@@ -62,7 +62,7 @@ fn warp_fingerprint() {
                             exact_classes: exact,
                             ..Warper::default()
                         },
-                        vote,
+                        fixed_resolution,
                         features,
                         channels: channels.clone(),
                     };
@@ -79,7 +79,7 @@ fn warp_fingerprint() {
                         Err(e) => e.to_string().hash(&mut h),
                     }
                     println!(
-                        "T={t} d={d} {name} {features:?} vote={vote}: {:016x} ({} segments)",
+                        "T={t} d={d} {name} {features:?} fixed={fixed_resolution}: {:016x} ({} segments)",
                         h.finish(),
                         r.map_or(0, |s| s.len())
                     );

@@ -101,6 +101,20 @@ fn same(offline: &[WarpSegment], online: &[WarpSegment]) -> Result<(), String> {
     Ok(())
 }
 
+/// Whether two chains cost the same (to a relative `1e-9`): of chains that tie, the
+/// relaxation that certifies the exact programme's optimum ([`Warper::certify`]) may give
+/// another than the programme and the stream.
+fn equal_cost(a: &[WarpSegment], b: &[WarpSegment]) -> Result<(), String> {
+    let (ca, cb) = (
+        a.iter().map(|s| s.cost).sum::<f64>(),
+        b.iter().map(|s| s.cost).sum::<f64>(),
+    );
+    if (ca - cb).abs() > 1e-9 * ca.abs().max(cb.abs()).max(1e-300) {
+        return Err(format!("chains of cost {ca} vs {cb}"));
+    }
+    Ok(())
+}
+
 /// `demo` streamed through `warper` (random chunks) against the offline warp: `Ok(None)`
 /// where both refuse it, else the stream's segments and how many were final before the end.
 fn versus_offline(
@@ -110,7 +124,12 @@ fn versus_offline(
     classes: &[usize],
     demo: &Array2<f64>,
 ) -> Result<Option<(Vec<WarpSegment>, usize)>, String> {
-    let offline = warper.segment(demo.view(), views, classes);
+    // the exact programme alone (the stream's); certified below
+    let programme = Warper {
+        certify: false,
+        ..warper.clone()
+    };
+    let offline = programme.segment(demo.view(), views, classes);
     let mut stream = WarpStream::new(warper, views, classes).unwrap();
     let (got, tail) = stream_all(rng, &mut stream, demo);
     let Ok(offline) = offline else {
@@ -123,6 +142,8 @@ fn versus_offline(
     let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
     online.extend(tail.map_err(|e| format!("the stream fails: {e}"))?);
     same(&offline, &online)?;
+    let certified = warper.segment(demo.view(), views, classes);
+    equal_cost(&certified.map_err(|e| e.to_string())?, &online)?;
     Ok(Some((online, early)))
 }
 
@@ -267,7 +288,7 @@ fn the_stream_equals_the_offline_warp_at_every_max_advance() {
 }
 
 #[test]
-fn the_stream_with_the_default_features_equals_the_offline_segmenter_without_vote() {
+fn the_stream_with_the_default_features_equals_the_offline_segmenter_at_its_stride() {
     let mut rng = Rng(7);
     for case_no in 0..120 {
         let occurrence = [Occurrence::Repeat, Occurrence::Once, Occurrence::Subset][case_no % 3];
@@ -288,9 +309,13 @@ fn the_stream_with_the_default_features_equals_the_offline_segmenter_without_vot
             runner_up: false,
             ..Default::default()
         };
+        let programme = Warper {
+            certify: false,
+            ..warper.clone()
+        };
         let offline = WarpSegmenter {
-            warper: warper.clone(),
-            vote: false,
+            warper: programme.clone(),
+            fixed_resolution: false,
             features: Features::Auto,
             channels: channels.clone(),
         }
@@ -306,6 +331,21 @@ fn the_stream_with_the_default_features_equals_the_offline_segmenter_without_vot
         let mut online: Vec<WarpSegment> = got.into_iter().map(|(s, _)| s).collect();
         online.extend(tail.unwrap());
         same(&offline, &online).unwrap_or_else(|e| panic!("case {case_no}: {e}"));
+        if stride == 0 {
+            // at the automatic stride the stream gives the default segmenter's chain
+            // (the programme's; the default's certified chain costs the same)
+            for (w, exact) in [(&programme, true), (&warper, false)] {
+                let default = WarpSegmenter {
+                    warper: w.clone(),
+                    channels: channels.clone(),
+                    ..WarpSegmenter::default()
+                }
+                .segment(demo.view(), &views, &classes)
+                .unwrap();
+                let check = if exact { same } else { equal_cost };
+                check(&default, &online).unwrap_or_else(|e| panic!("case {case_no}: {e}"));
+            }
+        }
     }
 }
 
@@ -363,7 +403,7 @@ fn the_stream_forms_the_distance_held_as_offline() {
         };
         let offline = WarpSegmenter {
             warper: warper.clone(),
-            vote: false,
+            fixed_resolution: false,
             features: Features::Auto,
             channels: channels.clone(),
         }
@@ -735,7 +775,7 @@ fn the_stream_equals_offline_on_data_times_extreme_powers_of_two() {
             assert_eq!(key(&offline), key(&online), "case {case_no} 2^{k}");
             let seg = WarpSegmenter {
                 warper: warper.clone(),
-                vote: false,
+                fixed_resolution: false,
                 features: Features::Auto,
                 channels: vec![],
             };

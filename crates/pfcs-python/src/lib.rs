@@ -173,28 +173,33 @@ fn predicted_ns(segmenter: &Segmenter, demo: ArrayView2<f64>, subtasks: &[ArrayV
     })
 }
 
-/// The warp's predicted one-core time in nanoseconds: a nanosecond per cell of each pass,
-/// the vote's coarser passes and the confidences (a repeat pass) on top.
+/// The warp's predicted one-core time in nanoseconds: a nanosecond per cell of the chain
+/// (at the automatic stride where the resolution is fixed), the confidences (a repeat
+/// pass) on top.
 fn warp_ns(
     segmenter: &WarpSegmenter,
     demo: ArrayView2<f64>,
     templates: &[ArrayView2<f64>],
     classes: &[usize],
 ) -> f64 {
-    let w = &segmenter.warper;
+    let mut w = segmenter.warper.clone();
+    let n_classes = classes.iter().max().map_or(0, |c| c + 1);
+    if segmenter.fixes_resolution(n_classes) {
+        w.stride = pfcs_core::auto_stride(templates);
+    }
     let cells = w.cells(demo.dim(), templates, classes) as f64;
     let repeat = Warper {
         occurrence: Occurrence::Repeat,
         order: None,
-        ..w.clone()
+        ..w
     }
     .cells(demo.dim(), templates, classes) as f64;
-    let vote = if segmenter.vote && w.order.is_none() {
-        0.6
-    } else {
-        0.0
-    };
-    cells * (1.0 + vote) + if w.runner_up { repeat } else { 0.0 }
+    cells
+        + if segmenter.warper.runner_up {
+            repeat
+        } else {
+            0.0
+        }
 }
 
 /// A pfcs-core error as a `ValueError` (`MemoryError` for a result too large), naming
@@ -373,14 +378,15 @@ type WarpRow = (usize, usize, usize, usize, f64, f64);
 /// `order`: the classes in the order performed, if known; `exact_classes`: most classes
 /// solved by the exact programme (tests lower it to reach the relaxation on small inputs);
 /// `runner_up=False` skips the confidences (each then 0), when only the chain is wanted;
-/// `features` ("raw" or "auto"), `channels` (column ranges) and `vote` (the order by the
-/// majority of three resolutions) make it pfcs's default method (`WarpSegmenter`);
+/// `features` ("raw" or "auto"), `channels` (column ranges) and `fixed_resolution` (the
+/// chain at the automatic stride, a finer one refining its boundaries) make it pfcs's
+/// default method (`WarpSegmenter`);
 /// `costs=False` returns the costs as computed (the data scaled to [1, 2)), for the labels
 /// alone: nothing can then be out of float64's range; `max_advance`: the most template
 /// frames one block may advance (`Warper::max_advance`; by default `AUTO_ADVANCE`: any
 /// number where the chain is solved exactly, 2 where the relaxation searches).
 #[pyfunction]
-#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, vote=false, memory_limit=None, costs=true, max_advance=None))]
+#[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, fixed_resolution=false, memory_limit=None, costs=true, max_advance=None))]
 #[allow(clippy::too_many_arguments)]
 fn warp<'py>(
     py: Python<'py>,
@@ -395,7 +401,7 @@ fn warp<'py>(
     runner_up: bool,
     features: &str,
     channels: Option<Vec<(usize, usize)>>,
-    vote: bool,
+    fixed_resolution: bool,
     memory_limit: Option<u128>,
     costs: bool,
     max_advance: Option<usize>,
@@ -405,6 +411,7 @@ fn warp<'py>(
         stride,
         order,
         exact_classes: exact_classes.unwrap_or(pfcs_core::MAX_ONCE_CLASSES),
+        certify: true,
         runner_up,
         memory_limit,
         cancel: Cancel::never(),
@@ -413,7 +420,7 @@ fn warp<'py>(
     };
     let segmenter = WarpSegmenter {
         warper,
-        vote,
+        fixed_resolution,
         features: parse::<Features>(features)?,
         channels: column_ranges(channels),
     };

@@ -623,6 +623,7 @@ impl Chain {
     }
 
     /// The chain with templates advancing up to `advance` frames per sample (at least 1).
+    #[cfg(test)]
     pub(super) fn advancing(mut self, advance: usize) -> Self {
         self.advance.fill(advance.max(1));
         self

@@ -38,6 +38,15 @@ use crate::cancel::Cancel;
 /// Most rounds of pricing and repair.
 pub(super) const ROUNDS: usize = 40;
 
+/// The rounds [`certified`] may take before the exact `2^C` programme for `n_classes`
+/// classes: a round costs about two passes over the templates' rows (the priced repeat
+/// chain and its repair in a known order), the exact programme `2^(C-1)` of them, so these
+/// rounds take at most a quarter of its work (none below 4 classes, at most [`ROUNDS`]).
+/// Only the time depends on it: a certified chain is the programme's.
+pub(super) fn rounds_before_exact(n_classes: usize) -> usize {
+    ((1usize << n_classes.saturating_sub(1).min(16)) / 8).min(ROUNDS)
+}
+
 /// Most sweeps of neighbour swaps after the rounds (`Once`), in passes per class.
 const SWAP_PASSES: usize = 3;
 
@@ -50,19 +59,69 @@ pub(super) fn search(
     classes: &[usize],
     n_classes: usize,
     cancel: &Cancel,
-    advance: usize,
+    advance: &[usize],
 ) -> Option<Segments> {
+    let (mut best, bound, _) = rounds(
+        occurrence, x, ys, classes, n_classes, cancel, advance, ROUNDS,
+    );
+    if occurrence == Occurrence::Once {
+        if let Some(found) = best.take() {
+            best = Some(swap_search(x, ys, classes, found, bound, cancel, advance));
+        }
+    }
+    best.map(|(_, s)| s)
+}
+
+/// The chain [`search`] finds within `max_rounds` rounds where it meets the lower bound,
+/// i.e. is the optimum of the exact `2^C` programme (to a relative `1e-9`): `None` where no
+/// round certifies its chain (or the search was cancelled).
+///
+/// Why: where templates match their sub-tasks the first round (the unpriced repeat chain)
+/// is already feasible and meets the bound, so one pass over `C` template rows stands in for
+/// the `2^(C-1) C` rows of the exact programme; where it is not, the caller runs that.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn certified(
+    occurrence: Occurrence,
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    classes: &[usize],
+    n_classes: usize,
+    cancel: &Cancel,
+    advance: &[usize],
+    max_rounds: usize,
+) -> Option<Segments> {
+    match rounds(
+        occurrence, x, ys, classes, n_classes, cancel, advance, max_rounds,
+    ) {
+        (Some((_, segs)), _, true) => Some(segs),
+        _ => None,
+    }
+}
+
+/// Up to `max_rounds` rounds of pricing and repair: the best feasible chain (its cost and
+/// segments), the best lower bound, and whether the chain meets it (optimal).
+#[allow(clippy::too_many_arguments)]
+fn rounds(
+    occurrence: Occurrence,
+    x: ArrayView2<f64>,
+    ys: &[ArrayView2<f64>],
+    classes: &[usize],
+    n_classes: usize,
+    cancel: &Cancel,
+    advance: &[usize],
+    max_rounds: usize,
+) -> (Option<(f64, Segments)>, f64, bool) {
     let subset = occurrence == Occurrence::Subset;
     let mut price = vec![0.0; n_classes];
     let mut best: Option<(f64, Segments)> = None;
     let (mut bound, mut theta, mut stall) = (f64::NEG_INFINITY, 1.0, 0);
-    for _ in 0..ROUNDS {
+    for _ in 0..max_rounds {
         if cancel.is_cancelled() {
-            return None;
+            return (None, bound, false);
         }
         let Some(relaxed) = Chain::priced(ys, classes, &price)
             .polling(cancel)
-            .advancing(advance)
+            .advancing_each(advance)
             .run(x)
         else {
             break; // not even a free chain fits: neither does a constrained one
@@ -93,7 +152,7 @@ pub(super) fn search(
             let order = order_of(x, ys, classes, n_classes, &relaxed, cancel, advance);
             Chain::ordered(occurrence, ys, classes, &order)
                 .polling(cancel)
-                .advancing(advance)
+                .advancing_each(advance)
                 .run(x)
         };
         if let Some(c) = candidate {
@@ -104,7 +163,7 @@ pub(super) fn search(
         }
         let upper = best.as_ref().map_or(f64::INFINITY, |(b, _)| *b);
         if upper - bound <= 1e-9 * upper.abs() {
-            break; // the feasible chain meets the lower bound: optimal
+            return (best, bound, true); // the feasible chain meets the lower bound: optimal
         }
         // Subgradient n_c - 1, projected onto p_c >= 0 for Subset.
         let grad: Vec<f64> = count
@@ -141,12 +200,7 @@ pub(super) fn search(
             }
         }
     }
-    if occurrence == Occurrence::Once {
-        if let Some(found) = best.take() {
-            best = Some(swap_search(x, ys, classes, found, bound, cancel, advance));
-        }
-    }
-    best.map(|(_, s)| s)
+    (best, bound, false)
 }
 
 /// A local search on the best `Once` chain's order (its cost and segments) while it is
@@ -159,7 +213,7 @@ fn swap_search(
     (mut upper, mut segs): (f64, Segments),
     bound: f64,
     cancel: &Cancel,
-    advance: usize,
+    advance: &[usize],
 ) -> (f64, Segments) {
     let mut order: Vec<usize> = segs.iter().map(|s| classes[s.0]).collect();
     let optimal = |u: f64| u - bound <= 1e-9 * u.abs();
@@ -175,7 +229,7 @@ fn swap_search(
             order.swap(i, i + 1);
             let chain = Chain::ordered(Occurrence::Once, ys, classes, &order)
                 .polling(cancel)
-                .advancing(advance);
+                .advancing_each(advance);
             match chain.run(x) {
                 Some(c) if chain_cost(&c) < upper * (1.0 - 1e-12) => {
                     (upper, segs, improved) = (chain_cost(&c), c, true);
@@ -201,7 +255,7 @@ fn order_of(
     n_classes: usize,
     relaxed: &Segments,
     cancel: &Cancel,
-    advance: usize,
+    advance: &[usize],
 ) -> Vec<usize> {
     // (position key, tie-break, class)
     let mut keys: Vec<(f64, f64, usize)> = Vec::with_capacity(n_classes);
@@ -217,11 +271,11 @@ fn order_of(
             keys.push((i as f64, 0.0, c));
             continue;
         }
-        let mine: Vec<ArrayView2<f64>> = (0..ys.len())
+        let (mine, paces): (Vec<ArrayView2<f64>>, Vec<usize>) = (0..ys.len())
             .filter(|&j| classes[j] == c)
-            .map(|j| ys[j])
-            .collect();
-        let chain = Chain::single(&mine).polling(cancel).advancing(advance);
+            .map(|j| (ys[j], advance[j]))
+            .unzip();
+        let chain = Chain::single(&mine).polling(cancel).advancing_each(&paces);
         let (mut at, mut extra) = (0, f64::INFINITY);
         for (i, &(_, a, b, cost)) in relaxed.iter().enumerate() {
             let e = chain.cost(x.slice(ndarray::s![a..b, ..])) - cost;
@@ -237,4 +291,136 @@ fn order_of(
             .then(p.2.cmp(&q.2))
     });
     keys.into_iter().map(|k| k.2).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array2;
+
+    /// A random walk of `n` rows and `d` columns (a fixed LCG: the same on every machine).
+    fn walk(seed: u64, n: usize, d: usize) -> Array2<f64> {
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut x = Array2::zeros((n, d));
+        for i in 0..n {
+            for c in 0..d {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                let step = ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+                x[[i, c]] = if i == 0 { step } else { x[[i - 1, c]] + step };
+            }
+        }
+        x
+    }
+
+    fn exact(
+        occ: Occurrence,
+        x: &Array2<f64>,
+        ys: &[ArrayView2<f64>],
+        classes: &[usize],
+        each: &[usize],
+    ) -> Segments {
+        let n = classes.iter().max().unwrap() + 1;
+        Chain::of(occ, ys, classes, n)
+            .advancing_each(each)
+            .run(x.view())
+            .unwrap()
+    }
+
+    #[test]
+    fn a_certified_chain_is_the_exact_programmes() {
+        let cancel = Cancel::never();
+        let (mut certified_some, mut tried) = (0, 0);
+        for seed in 0..40u64 {
+            let c = 4 + (seed % 4) as usize; // 4 to 7 classes
+                                             // half the instances clear (the templates pieces of the demonstration, one
+                                             // class left out), half random templates
+            let demo = walk(seed, 30 * c, 2);
+            let ys: Vec<Array2<f64>> = (0..c)
+                .map(|j| {
+                    if seed % 2 == 0 && j + 1 < c {
+                        let a = 30 * j + (seed as usize % 5);
+                        demo.slice(ndarray::s![a..a + 20, ..]).to_owned()
+                    } else {
+                        walk(1000 + 17 * seed + j as u64, 8 + 5 * (j % 3), 2)
+                    }
+                })
+                .collect();
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let classes: Vec<usize> = (0..c).collect();
+            // per-template paces, the classic pattern and any speed among them
+            let each: Vec<usize> = (0..c).map(|j| [2, 3, usize::MAX][j % 3]).collect();
+            for occ in [Occurrence::Once, Occurrence::Subset] {
+                tried += 1;
+                let want = exact(occ, &demo, &views, &classes, &each);
+                let Some(got) = certified(
+                    occ,
+                    demo.view(),
+                    &views,
+                    &classes,
+                    c,
+                    &cancel,
+                    &each,
+                    ROUNDS,
+                ) else {
+                    continue;
+                };
+                certified_some += 1;
+                let shape =
+                    |s: &Segments| s.iter().map(|&(j, a, b, _)| (j, a, b)).collect::<Vec<_>>();
+                assert_eq!(shape(&got), shape(&want), "{occ:?} seed {seed}");
+                for (g, w) in got.iter().zip(&want) {
+                    assert!(
+                        (g.3 - w.3).abs() <= 1e-9 * w.3.abs().max(1e-300),
+                        "{occ:?} seed {seed}"
+                    );
+                }
+            }
+        }
+        // the property is checked where the relaxation certifies, which must be often
+        assert!(
+            certified_some * 2 >= tried,
+            "{certified_some} of {tried} certified"
+        );
+    }
+
+    #[test]
+    fn no_round_certifies_nothing_and_the_budget_grows_with_the_programme() {
+        let demo = walk(1, 60, 2);
+        let ys: Vec<Array2<f64>> = (0..3)
+            .map(|j| demo.slice(ndarray::s![20 * j..20 * j + 20, ..]).to_owned())
+            .collect();
+        let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+        let each = [2, 2, 2];
+        let cancel = Cancel::never();
+        assert!(certified(
+            Occurrence::Subset,
+            demo.view(),
+            &views,
+            &[0, 1, 2],
+            3,
+            &cancel,
+            &each,
+            0
+        )
+        .is_none());
+        let got = certified(
+            Occurrence::Subset,
+            demo.view(),
+            &views,
+            &[0, 1, 2],
+            3,
+            &cancel,
+            &each,
+            1,
+        )
+        .unwrap();
+        assert_eq!(
+            got.iter().map(|s| (s.0, s.1, s.2)).collect::<Vec<_>>(),
+            vec![(0, 0, 20), (1, 20, 40), (2, 40, 60)]
+        );
+        let budget: Vec<usize> = (1..=13).map(rounds_before_exact).collect();
+        assert_eq!(budget, vec![0, 0, 0, 1, 2, 4, 8, 16, 32, 40, 40, 40, 40]);
+    }
 }
