@@ -15,8 +15,9 @@ by repeat, the median time of one `pfcs.segment` call of:
     the default features of pfcs.features, the default mode);
   * the same with `max_advance=2` (the classic step pattern, the default before 2026-12-21;
     the default's templates may be run through at any speed where the chain is exact);
-  * the same with `order="exact"`: the exact chain at the automatic stride alone, at each
-    template's pace, without the vote on the order.
+  * the same with `order="exact"`: the optimal chain at the stride asked for (here the
+    automatic one) without the refinement, which the default's chain is (certified by the
+    relaxation where it can be): the two times should agree.
 The ratio is median(warp) / median(COS) per choice, then the median over choices; the
 default's is checked against issue 16's target (TARGET, 3x) in the last line.
 """
@@ -85,7 +86,7 @@ def table_setting(n_every=16):
           f"ratio to COS {np.median(a[:, 4] / a[:, 0]):.2f}")
     print(f"  the default with max_advance=2 (the classic step pattern)        {1e3 * med[5]:7.2f}   "
           f"ratio to COS {np.median(a[:, 5] / a[:, 0]):.2f}")
-    print(f"  the chain at the automatic stride alone (order='exact', no vote)  {1e3 * med[6]:7.2f}   "
+    print(f"  the optimal chain at the automatic stride (order='exact')         {1e3 * med[6]:7.2f}   "
           f"ratio to COS {np.median(a[:, 6] / a[:, 0]):.2f}")
     ratio = float(np.median(a[:, 4] / a[:, 0]))
     print(f"  target (issue 16): the default <= {TARGET:g}x the paper's COS gaps: "

@@ -422,6 +422,15 @@ impl Warper {
         let exact = self.exact(n_classes);
         let cancel = &self.cancel;
         let each = self.advances_for(n_classes, yv.len());
+        let search = relax::Search {
+            occurrence: self.occurrence,
+            x: x.view(),
+            ys: &yv,
+            classes,
+            n_classes,
+            cancel,
+            advance: &each,
+        };
         let found = match (&self.order, self.occurrence) {
             (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
                 .polling(cancel)
@@ -433,30 +442,17 @@ impl Warper {
                 .run(x.view()),
             // the relaxation first, for the rounds a quarter of the exact programme's work
             // buys: where it meets its bound its chain is the programme's
-            (None, occurrence) if exact => self
+            (None, _) if exact => self
                 .certify
-                .then(|| {
-                    relax::certified(
-                        occurrence,
-                        x.view(),
-                        &yv,
-                        classes,
-                        n_classes,
-                        cancel,
-                        &each,
-                        relax::rounds_before_exact(n_classes),
-                    )
-                })
+                .then(|| search.certified(relax::rounds_before_exact(n_classes)))
                 .flatten()
                 .or_else(|| {
-                    Chain::of(occurrence, &yv, classes, n_classes)
+                    Chain::of(self.occurrence, &yv, classes, n_classes)
                         .polling(cancel)
                         .advancing_each(&each)
                         .run(x.view())
                 }),
-            (None, occurrence) => {
-                relax::search(occurrence, x.view(), &yv, classes, n_classes, cancel, &each)
-            }
+            (None, _) => search.best(),
         };
         cancel.check()?;
         let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, &each, self.occurrence))?;
@@ -903,7 +899,7 @@ mod tests {
     }
 
     /// A deterministic random walk, `n x d`.
-    fn walk(seed: u64, n: usize, d: usize) -> Array2<f64> {
+    pub(super) fn walk(seed: u64, n: usize, d: usize) -> Array2<f64> {
         let mut state = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
         let mut next = move || {
             state = state

@@ -38,7 +38,7 @@ use crate::cancel::Cancel;
 /// Most rounds of pricing and repair.
 pub(super) const ROUNDS: usize = 40;
 
-/// The rounds [`certified`] may take before the exact `2^C` programme for `n_classes`
+/// The rounds [`Search::certified`] may take before the exact `2^C` programme for `n_classes`
 /// classes: a round costs about two passes over the templates' rows (the priced repeat
 /// chain and its repair in a known order), the exact programme `2^(C-1)` of them, so these
 /// rounds take at most a quarter of its work (none below 4 classes, at most [`ROUNDS`]).
@@ -50,282 +50,266 @@ pub(super) fn rounds_before_exact(n_classes: usize) -> usize {
 /// Most sweeps of neighbour swaps after the rounds (`Once`), in passes per class.
 const SWAP_PASSES: usize = 3;
 
-/// The best chain found with every class once (`Once`) or at most once (`Subset`);
-/// `None` if no chain fits.
-pub(super) fn search(
-    occurrence: Occurrence,
-    x: ArrayView2<f64>,
-    ys: &[ArrayView2<f64>],
-    classes: &[usize],
-    n_classes: usize,
-    cancel: &Cancel,
-    advance: &[usize],
-) -> Option<Segments> {
-    let (mut best, bound, _) = rounds(
-        occurrence, x, ys, classes, n_classes, cancel, advance, ROUNDS,
-    );
-    if occurrence == Occurrence::Once {
-        if let Some(found) = best.take() {
-            best = Some(swap_search(x, ys, classes, found, bound, cancel, advance));
-        }
-    }
-    best.map(|(_, s)| s)
+/// One search for a chain with every class once (`Once`) or at most once (`Subset`): the
+/// demonstration's blocks, the templates with their classes, and each template's advance.
+pub(super) struct Search<'a> {
+    pub(super) occurrence: Occurrence,
+    pub(super) x: ArrayView2<'a, f64>,
+    pub(super) ys: &'a [ArrayView2<'a, f64>],
+    pub(super) classes: &'a [usize],
+    pub(super) n_classes: usize,
+    pub(super) cancel: &'a Cancel,
+    pub(super) advance: &'a [usize],
 }
 
-/// The chain [`search`] finds within `max_rounds` rounds where it meets the lower bound,
-/// i.e. is the optimum of the exact `2^C` programme (to a relative `1e-9`): `None` where no
-/// round certifies its chain (or the search was cancelled).
-///
-/// Why: where templates match their sub-tasks the first round (the unpriced repeat chain)
-/// is already feasible and meets the bound, so one pass over `C` template rows stands in for
-/// the `2^(C-1) C` rows of the exact programme; where it is not, the caller runs that.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn certified(
-    occurrence: Occurrence,
-    x: ArrayView2<f64>,
-    ys: &[ArrayView2<f64>],
-    classes: &[usize],
-    n_classes: usize,
-    cancel: &Cancel,
-    advance: &[usize],
-    max_rounds: usize,
-) -> Option<Segments> {
-    match rounds(
-        occurrence, x, ys, classes, n_classes, cancel, advance, max_rounds,
-    ) {
-        (Some((_, segs)), _, true) => Some(segs),
-        _ => None,
-    }
-}
-
-/// Up to `max_rounds` rounds of pricing and repair: the best feasible chain (its cost and
-/// segments), the best lower bound, and whether the chain meets it (optimal).
-#[allow(clippy::too_many_arguments)]
-fn rounds(
-    occurrence: Occurrence,
-    x: ArrayView2<f64>,
-    ys: &[ArrayView2<f64>],
-    classes: &[usize],
-    n_classes: usize,
-    cancel: &Cancel,
-    advance: &[usize],
-    max_rounds: usize,
-) -> (Option<(f64, Segments)>, f64, bool) {
-    let subset = occurrence == Occurrence::Subset;
-    let mut price = vec![0.0; n_classes];
-    let mut best: Option<(f64, Segments)> = None;
-    let (mut bound, mut theta, mut stall) = (f64::NEG_INFINITY, 1.0, 0);
-    for _ in 0..max_rounds {
-        if cancel.is_cancelled() {
-            return (None, bound, false);
-        }
-        let Some(relaxed) = Chain::priced(ys, classes, &price)
-            .polling(cancel)
-            .advancing_each(advance)
-            .run(x)
-        else {
-            break; // not even a free chain fits: neither does a constrained one
-        };
-        let mut count = vec![0usize; n_classes];
-        for &(j, ..) in &relaxed {
-            count[classes[j]] += 1;
-        }
-        let cost = chain_cost(&relaxed);
-        let lower = cost
-            + price
-                .iter()
-                .zip(&count)
-                .map(|(p, &n)| p * (n as f64 - 1.0))
-                .sum::<f64>();
-        if lower > bound {
-            (bound, stall) = (lower, 0);
-        } else {
-            stall += 1;
-            if stall >= 2 {
-                (theta, stall) = (theta / 2.0, 0);
+impl Search<'_> {
+    /// The best chain found; `None` if no chain fits.
+    pub(super) fn best(&self) -> Option<Segments> {
+        let (mut best, bound, _) = self.rounds(ROUNDS);
+        if self.occurrence == Occurrence::Once {
+            if let Some(found) = best.take() {
+                best = Some(self.swap_search(found, bound));
             }
         }
-        let feasible = count.iter().all(|&n| n == 1 || (subset && n == 0));
-        let candidate = if feasible {
-            Some(relaxed.clone())
-        } else {
-            let order = order_of(x, ys, classes, n_classes, &relaxed, cancel, advance);
-            Chain::ordered(occurrence, ys, classes, &order)
+        best.map(|(_, s)| s)
+    }
+
+    /// The chain [`Search::best`] finds within `max_rounds` rounds where it meets the lower
+    /// bound, i.e. is the optimum of the exact `2^C` programme (to a relative `1e-9`):
+    /// `None` where no round certifies its chain (or the search was cancelled).
+    ///
+    /// Why: where templates match their sub-tasks the first round (the unpriced repeat
+    /// chain) is already feasible and meets the bound, so one pass over `C` template rows
+    /// stands in for the `2^(C-1) C` rows of the exact programme; where it is not, the
+    /// caller runs that.
+    pub(super) fn certified(&self, max_rounds: usize) -> Option<Segments> {
+        match self.rounds(max_rounds) {
+            (Some((_, segs)), _, true) => Some(segs),
+            _ => None,
+        }
+    }
+
+    /// Up to `max_rounds` rounds of pricing and repair: the best feasible chain (its cost
+    /// and segments), the best lower bound, and whether the chain meets it (optimal).
+    fn rounds(&self, max_rounds: usize) -> (Option<(f64, Segments)>, f64, bool) {
+        let Search {
+            occurrence,
+            x,
+            ys,
+            classes,
+            n_classes,
+            cancel,
+            advance,
+        } = *self;
+        let subset = occurrence == Occurrence::Subset;
+        let mut price = vec![0.0; n_classes];
+        let mut best: Option<(f64, Segments)> = None;
+        let (mut bound, mut theta, mut stall) = (f64::NEG_INFINITY, 1.0, 0);
+        for _ in 0..max_rounds {
+            if cancel.is_cancelled() {
+                return (None, bound, false);
+            }
+            let Some(relaxed) = Chain::priced(ys, classes, &price)
                 .polling(cancel)
                 .advancing_each(advance)
                 .run(x)
-        };
-        if let Some(c) = candidate {
-            let u = chain_cost(&c);
-            if best.as_ref().is_none_or(|(b, _)| u < *b) {
-                best = Some((u, c));
+            else {
+                break; // not even a free chain fits: neither does a constrained one
+            };
+            let mut count = vec![0usize; n_classes];
+            for &(j, ..) in &relaxed {
+                count[classes[j]] += 1;
             }
-        }
-        let upper = best.as_ref().map_or(f64::INFINITY, |(b, _)| *b);
-        if upper - bound <= 1e-9 * upper.abs() {
-            return (best, bound, true); // the feasible chain meets the lower bound: optimal
-        }
-        // Subgradient n_c - 1, projected onto p_c >= 0 for Subset.
-        let grad: Vec<f64> = count
-            .iter()
-            .zip(&price)
-            .map(|(&n, &p)| {
-                let g = n as f64 - 1.0;
-                if subset && p <= 0.0 && g < 0.0 {
-                    0.0
-                } else {
-                    g
+            let cost = chain_cost(&relaxed);
+            let lower = cost
+                + price
+                    .iter()
+                    .zip(&count)
+                    .map(|(p, &n)| p * (n as f64 - 1.0))
+                    .sum::<f64>();
+            if lower > bound {
+                (bound, stall) = (lower, 0);
+            } else {
+                stall += 1;
+                if stall >= 2 {
+                    (theta, stall) = (theta / 2.0, 0);
                 }
-            })
-            .collect();
-        let norm: f64 = grad.iter().map(|g| g * g).sum();
-        if norm == 0.0 {
-            break;
-        }
-        // Polyak's step towards the best feasible cost (the relaxed cost's scale until one
-        // is known).
-        let target = if upper.is_finite() {
-            upper
-        } else {
-            lower + cost.abs().max(1e-300)
-        };
-        let step = theta * (target - lower).max(0.0) / norm;
-        if step <= 0.0 {
-            break;
-        }
-        for (p, g) in price.iter_mut().zip(&grad) {
-            *p += step * g;
-            if subset {
-                *p = p.max(0.0);
             }
-        }
-    }
-    (best, bound, false)
-}
-
-/// A local search on the best `Once` chain's order (its cost and segments) while it is
-/// above the bound: swaps of neighbours, each tried by the known-order programme (one
-/// linear pass), a better chain kept; at most [`SWAP_PASSES`] `x C` passes.
-fn swap_search(
-    x: ArrayView2<f64>,
-    ys: &[ArrayView2<f64>],
-    classes: &[usize],
-    (mut upper, mut segs): (f64, Segments),
-    bound: f64,
-    cancel: &Cancel,
-    advance: &[usize],
-) -> (f64, Segments) {
-    let mut order: Vec<usize> = segs.iter().map(|s| classes[s.0]).collect();
-    let optimal = |u: f64| u - bound <= 1e-9 * u.abs();
-    let mut passes = SWAP_PASSES * order.len();
-    let mut improved = true;
-    while improved && passes > 0 && !optimal(upper) && !cancel.is_cancelled() {
-        improved = false;
-        for i in 0..order.len().saturating_sub(1) {
-            if passes == 0 || optimal(upper) {
+            let feasible = count.iter().all(|&n| n == 1 || (subset && n == 0));
+            let candidate = if feasible {
+                Some(relaxed.clone())
+            } else {
+                let order = self.order_of(&relaxed);
+                Chain::ordered(occurrence, ys, classes, &order)
+                    .polling(cancel)
+                    .advancing_each(advance)
+                    .run(x)
+            };
+            if let Some(c) = candidate {
+                let u = chain_cost(&c);
+                if best.as_ref().is_none_or(|(b, _)| u < *b) {
+                    best = Some((u, c));
+                }
+            }
+            let upper = best.as_ref().map_or(f64::INFINITY, |(b, _)| *b);
+            if upper - bound <= 1e-9 * upper.abs() {
+                return (best, bound, true); // the feasible chain meets the lower bound: optimal
+            }
+            // Subgradient n_c - 1, projected onto p_c >= 0 for Subset.
+            let grad: Vec<f64> = count
+                .iter()
+                .zip(&price)
+                .map(|(&n, &p)| {
+                    let g = n as f64 - 1.0;
+                    if subset && p <= 0.0 && g < 0.0 {
+                        0.0
+                    } else {
+                        g
+                    }
+                })
+                .collect();
+            let norm: f64 = grad.iter().map(|g| g * g).sum();
+            if norm == 0.0 {
                 break;
             }
-            passes -= 1;
-            order.swap(i, i + 1);
-            let chain = Chain::ordered(Occurrence::Once, ys, classes, &order)
-                .polling(cancel)
-                .advancing_each(advance);
-            match chain.run(x) {
-                Some(c) if chain_cost(&c) < upper * (1.0 - 1e-12) => {
-                    (upper, segs, improved) = (chain_cost(&c), c, true);
+            // Polyak's step towards the best feasible cost (the relaxed cost's scale until one
+            // is known).
+            let target = if upper.is_finite() {
+                upper
+            } else {
+                lower + cost.abs().max(1e-300)
+            };
+            let step = theta * (target - lower).max(0.0) / norm;
+            if step <= 0.0 {
+                break;
+            }
+            for (p, g) in price.iter_mut().zip(&grad) {
+                *p += step * g;
+                if subset {
+                    *p = p.max(0.0);
                 }
-                _ => order.swap(i, i + 1),
             }
         }
+        (best, bound, false)
     }
-    (upper, segs)
+
+    /// A local search on the best `Once` chain's order (its cost and segments) while it
+    /// is above the bound: swaps of neighbours, each tried by the known-order programme
+    /// (one linear pass), a better chain kept; at most [`SWAP_PASSES`] `x C` passes.
+    fn swap_search(&self, (mut upper, mut segs): (f64, Segments), bound: f64) -> (f64, Segments) {
+        let Search {
+            x,
+            ys,
+            classes,
+            cancel,
+            advance,
+            ..
+        } = *self;
+        let mut order: Vec<usize> = segs.iter().map(|s| classes[s.0]).collect();
+        let optimal = |u: f64| u - bound <= 1e-9 * u.abs();
+        let mut passes = SWAP_PASSES * order.len();
+        let mut improved = true;
+        while improved && passes > 0 && !optimal(upper) && !cancel.is_cancelled() {
+            improved = false;
+            for i in 0..order.len().saturating_sub(1) {
+                if passes == 0 || optimal(upper) {
+                    break;
+                }
+                passes -= 1;
+                order.swap(i, i + 1);
+                let chain = Chain::ordered(Occurrence::Once, ys, classes, &order)
+                    .polling(cancel)
+                    .advancing_each(advance);
+                match chain.run(x) {
+                    Some(c) if chain_cost(&c) < upper * (1.0 - 1e-12) => {
+                        (upper, segs, improved) = (chain_cost(&c), c, true);
+                    }
+                    _ => order.swap(i, i + 1),
+                }
+            }
+        }
+        (upper, segs)
+    }
+
+    /// The order a relaxed chain suggests: classes by the position of their longest
+    /// segment; a class it does not use just before the segment its templates fit best
+    /// (least extra cost over the segment's own). With `Subset` the known-order programme
+    /// may skip any.
+    fn order_of(&self, relaxed: &Segments) -> Vec<usize> {
+        let Search {
+            x,
+            ys,
+            classes,
+            n_classes,
+            cancel,
+            advance,
+            ..
+        } = *self;
+        // (position key, tie-break, class)
+        let mut keys: Vec<(f64, f64, usize)> = Vec::with_capacity(n_classes);
+        let mut longest = vec![None::<(usize, usize)>; n_classes]; // (length, position)
+        for (i, &(j, a, b, _)) in relaxed.iter().enumerate() {
+            let c = classes[j];
+            if longest[c].is_none_or(|(len, _)| b - a > len) {
+                longest[c] = Some((b - a, i));
+            }
+        }
+        for (c, seen) in longest.iter().enumerate() {
+            if let Some((_, i)) = *seen {
+                keys.push((i as f64, 0.0, c));
+                continue;
+            }
+            let (mine, paces): (Vec<ArrayView2<f64>>, Vec<usize>) = (0..ys.len())
+                .filter(|&j| classes[j] == c)
+                .map(|j| (ys[j], advance[j]))
+                .unzip();
+            let chain = Chain::single(&mine).polling(cancel).advancing_each(&paces);
+            let (mut at, mut extra) = (0, f64::INFINITY);
+            for (i, &(_, a, b, cost)) in relaxed.iter().enumerate() {
+                let e = chain.cost(x.slice(ndarray::s![a..b, ..])) - cost;
+                if e < extra {
+                    (at, extra) = (i, e);
+                }
+            }
+            keys.push((at as f64 - 0.5, extra, c));
+        }
+        keys.sort_by(|p, q| {
+            p.0.total_cmp(&q.0)
+                .then(p.1.total_cmp(&q.1))
+                .then(p.2.cmp(&q.2))
+        });
+        keys.into_iter().map(|k| k.2).collect()
+    }
 }
 
 fn chain_cost(segs: &Segments) -> f64 {
     segs.iter().map(|s| s.3).sum()
 }
 
-/// The order a relaxed chain suggests: classes by the position of their longest segment;
-/// a class it does not use just before the segment its templates fit best (least extra
-/// cost over the segment's own). With `Subset` the known-order programme may skip any.
-fn order_of(
-    x: ArrayView2<f64>,
-    ys: &[ArrayView2<f64>],
-    classes: &[usize],
-    n_classes: usize,
-    relaxed: &Segments,
-    cancel: &Cancel,
-    advance: &[usize],
-) -> Vec<usize> {
-    // (position key, tie-break, class)
-    let mut keys: Vec<(f64, f64, usize)> = Vec::with_capacity(n_classes);
-    let mut longest = vec![None::<(usize, usize)>; n_classes]; // (length, position)
-    for (i, &(j, a, b, _)) in relaxed.iter().enumerate() {
-        let c = classes[j];
-        if longest[c].is_none_or(|(len, _)| b - a > len) {
-            longest[c] = Some((b - a, i));
-        }
-    }
-    for (c, seen) in longest.iter().enumerate() {
-        if let Some((_, i)) = *seen {
-            keys.push((i as f64, 0.0, c));
-            continue;
-        }
-        let (mine, paces): (Vec<ArrayView2<f64>>, Vec<usize>) = (0..ys.len())
-            .filter(|&j| classes[j] == c)
-            .map(|j| (ys[j], advance[j]))
-            .unzip();
-        let chain = Chain::single(&mine).polling(cancel).advancing_each(&paces);
-        let (mut at, mut extra) = (0, f64::INFINITY);
-        for (i, &(_, a, b, cost)) in relaxed.iter().enumerate() {
-            let e = chain.cost(x.slice(ndarray::s![a..b, ..])) - cost;
-            if e < extra {
-                (at, extra) = (i, e);
-            }
-        }
-        keys.push((at as f64 - 0.5, extra, c));
-    }
-    keys.sort_by(|p, q| {
-        p.0.total_cmp(&q.0)
-            .then(p.1.total_cmp(&q.1))
-            .then(p.2.cmp(&q.2))
-    });
-    keys.into_iter().map(|k| k.2).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::warp::tests::walk;
     use ndarray::Array2;
 
-    /// A random walk of `n` rows and `d` columns (a fixed LCG: the same on every machine).
-    fn walk(seed: u64, n: usize, d: usize) -> Array2<f64> {
-        let mut state = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let mut x = Array2::zeros((n, d));
-        for i in 0..n {
-            for c in 0..d {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
-                let step = ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
-                x[[i, c]] = if i == 0 { step } else { x[[i - 1, c]] + step };
-            }
+    /// The search over `demo` by `ys` (class `j` each) at the advances `each`.
+    fn search<'a>(
+        occurrence: Occurrence,
+        demo: &'a Array2<f64>,
+        ys: &'a [ArrayView2<'a, f64>],
+        classes: &'a [usize],
+        cancel: &'a Cancel,
+        each: &'a [usize],
+    ) -> Search<'a> {
+        Search {
+            occurrence,
+            x: demo.view(),
+            ys,
+            classes,
+            n_classes: classes.len(),
+            cancel,
+            advance: each,
         }
-        x
-    }
-
-    fn exact(
-        occ: Occurrence,
-        x: &Array2<f64>,
-        ys: &[ArrayView2<f64>],
-        classes: &[usize],
-        each: &[usize],
-    ) -> Segments {
-        let n = classes.iter().max().unwrap() + 1;
-        Chain::of(occ, ys, classes, n)
-            .advancing_each(each)
-            .run(x.view())
-            .unwrap()
     }
 
     #[test]
@@ -334,9 +318,9 @@ mod tests {
         let (mut certified_some, mut tried) = (0, 0);
         for seed in 0..40u64 {
             let c = 4 + (seed % 4) as usize; // 4 to 7 classes
-                                             // half the instances clear (the templates pieces of the demonstration, one
-                                             // class left out), half random templates
             let demo = walk(seed, 30 * c, 2);
+            // half the instances clear (the templates pieces of the demonstration, one
+            // class left out), half random templates
             let ys: Vec<Array2<f64>> = (0..c)
                 .map(|j| {
                     if seed % 2 == 0 && j + 1 < c {
@@ -353,17 +337,12 @@ mod tests {
             let each: Vec<usize> = (0..c).map(|j| [2, 3, usize::MAX][j % 3]).collect();
             for occ in [Occurrence::Once, Occurrence::Subset] {
                 tried += 1;
-                let want = exact(occ, &demo, &views, &classes, &each);
-                let Some(got) = certified(
-                    occ,
-                    demo.view(),
-                    &views,
-                    &classes,
-                    c,
-                    &cancel,
-                    &each,
-                    ROUNDS,
-                ) else {
+                let want = Chain::of(occ, &views, &classes, c)
+                    .advancing_each(&each)
+                    .run(demo.view())
+                    .unwrap();
+                let found = search(occ, &demo, &views, &classes, &cancel, &each);
+                let Some(got) = found.certified(ROUNDS) else {
                     continue;
                 };
                 certified_some += 1;
@@ -392,30 +371,17 @@ mod tests {
             .map(|j| demo.slice(ndarray::s![20 * j..20 * j + 20, ..]).to_owned())
             .collect();
         let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
-        let each = [2, 2, 2];
         let cancel = Cancel::never();
-        assert!(certified(
+        let found = search(
             Occurrence::Subset,
-            demo.view(),
+            &demo,
             &views,
             &[0, 1, 2],
-            3,
             &cancel,
-            &each,
-            0
-        )
-        .is_none());
-        let got = certified(
-            Occurrence::Subset,
-            demo.view(),
-            &views,
-            &[0, 1, 2],
-            3,
-            &cancel,
-            &each,
-            1,
-        )
-        .unwrap();
+            &[2, 2, 2],
+        );
+        assert!(found.certified(0).is_none());
+        let got = found.certified(1).unwrap();
         assert_eq!(
             got.iter().map(|s| (s.0, s.1, s.2)).collect::<Vec<_>>(),
             vec![(0, 0, 20), (1, 20, 40), (2, 40, 60)]
