@@ -19,8 +19,14 @@ may be run through twice as fast where it moves and freely where it idles; a fra
 when its block-to-block change exceeds 0.1 of the template's largest), ``hold`` (``moving``,
 and a moving frame may not be held two blocks running), ``rmin=X`` (no occurrence shorter
 than X times its template), ``penalty=X`` (X times a template's typical cost added to each
-occurrence). ``--own`` gives each word only its own templates, with ``once``. The figures
-of every rule are in docs/beyond.md ("Handwriting with an unused template").
+occurrence), ``sym`` (every template frame visited: a skipped frame pays its distance to
+the block that skips it, symmetric1; 2026-12-24, dropped), ``disp`` (the classic pattern,
+and each block also pays how far its displacement since the occurrence's start is from the
+frame's since the template's start; 2026-12-24). ``--own`` gives each word only its own
+templates, with ``once``. ``--shapes N --unused U`` make the words longer and the library
+larger (``unused_template_words(shapes_per_word=N, unused=U)``, 8 words a seed for N > 3).
+The figures of every rule are in docs/beyond.md ("Handwriting with an unused template";
+``sym`` and ``disp`` in "What is still open").
 """
 
 from __future__ import annotations
@@ -88,6 +94,75 @@ def occurrence_costs(X, Y, J, idle, bounded_hold):
 
 
 @numba.njit(cache=True)
+def occurrence_costs_sym(X, Y):
+    """As :func:`occurrence_costs`, with every template frame visited: a block pays its
+    distance to the frame it lands on, and every frame it skips pays its distance to that
+    block (symmetric1: D[b, j] = d[b, j] + min(D[b-1, j], D[b-1, j-1], D[b, j-1]))."""
+    n, m = X.shape[0], Y.shape[0]
+    out = np.full((n, n), np.inf)
+    dist = np.empty((n, m))
+    for b in range(n):
+        for j in range(m):
+            acc = 0.0
+            for c in range(X.shape[1]):
+                d = X[b, c] - Y[j, c]
+                acc += d * d
+            dist[b, j] = acc
+    prev, cur = np.empty(m), np.empty(m)
+    for a in range(n):
+        # row a: entered at frame 0, then skips along the row
+        prev[0] = dist[a, 0]
+        for j in range(1, m):
+            prev[j] = prev[j - 1] + dist[a, j]
+        out[a, a] = prev[m - 1]
+        for b in range(a + 1, n):
+            cur[0] = prev[0] + dist[b, 0]
+            for j in range(1, m):
+                cur[j] = dist[b, j] + min(prev[j], prev[j - 1], cur[j - 1])
+            prev[:] = cur
+            out[a, b] = prev[m - 1]
+    return out
+
+
+@numba.njit(cache=True)
+def occurrence_costs_disp(X, P, Y, Q):
+    """As :func:`occurrence_costs` with the classic pattern (J = 2), each block also paying
+    the squared distance of its displacement since the occurrence's first block, ``P[b] -
+    P[a]``, to the frame's since the template's first, ``Q[j] - Q[0]`` (how far, which
+    changes alone do not say; a cost that depends on where the occurrence starts, so the
+    core's one-pass programme cannot express it)."""
+    n, m = X.shape[0], Y.shape[0]
+    out = np.full((n, n), np.inf)
+    dv = np.empty((n, m))
+    for b in range(n):
+        for j in range(m):
+            acc = 0.0
+            for c in range(X.shape[1]):
+                d = X[b, c] - Y[j, c]
+                acc += d * d
+            dv[b, j] = acc
+    pa, ca = np.empty(m), np.empty(m)
+    for a in range(n):
+        pa[:] = np.inf
+        pa[0] = dv[a, 0]
+        if m == 1:
+            out[a, a] = pa[0]
+        for b in range(a + 1, n):
+            for j in range(m):
+                best = pa[j]
+                for k in range(max(0, j - 2), j):
+                    best = min(best, pa[k])
+                acc = 0.0
+                for c in range(P.shape[1]):
+                    d = (P[b, c] - P[a, c]) - (Q[j, c] - Q[0, c])
+                    acc += d * d
+                ca[j] = best + dv[b, j] + acc
+            pa[:] = ca
+            out[a, b] = pa[m - 1]
+    return out
+
+
+@numba.njit(cache=True)
 def chain(cost):
     """best[b][mask]: blocks 0..b-1 explained, the classes of `mask` used once each."""
     C, n, _ = cost.shape
@@ -124,15 +199,27 @@ def advance(rule, mv):
     return 2 if rule == "2" else 0
 
 
-def segment(x, ys, positions, owner, C, s, rule="inf", mode="subset"):
+def segment(x, ys, positions, owner, C, s, rule="inf", mode="subset", demo_position=None):
     """Labels per sample of the demonstration features `x`, templates `ys` (their raw
-    positions for the rules that look at motion), `owner[i]` the class of template i."""
+    positions for the rules that look at motion, and the demonstration's for ``disp``),
+    `owner[i]` the class of template i."""
     X = blocks(x, s)
     n = len(X)
     cost = np.full((C, n, n), np.inf)
+    if rule == "disp":
+        # the displacements weigh as one more channel: divided by their spread (root mean
+        # square norm) over the templates' frames, as each channel of `x` is by its own
+        ps = [blocks(p, s) for p in positions]
+        spread = np.sqrt(np.mean(np.concatenate([np.sum((p - p[0]) ** 2, 1) for p in ps])))
+        P = blocks(demo_position, s) / spread
     for y, p, o in zip(ys, positions, owner):
         mv = moving(p, s)
-        cc = occurrence_costs(X, blocks(y, s), advance(rule, mv), ~mv, rule == "hold")
+        if rule == "disp":
+            cc = occurrence_costs_disp(X, P, blocks(y, s), blocks(p, s) / spread)
+        elif rule == "sym":
+            cc = occurrence_costs_sym(X, blocks(y, s))
+        else:
+            cc = occurrence_costs(X, blocks(y, s), advance(rule, mv), ~mv, rule == "hold")
         if rule.startswith("rmin="):
             span = (np.arange(n)[None, :] - np.arange(n)[:, None] + 1) * s
             cc[span < float(rule[5:]) * len(y)] = np.inf
@@ -155,21 +242,23 @@ def segment(x, ys, positions, owner, C, s, rule="inf", mode="subset"):
     return lab
 
 
-def handwriting(seeds, rule, own, paths="any"):
+def handwriting(seeds, rule, own, paths="any", shapes=3, unused=1):
     from pfcs.experiments.handwriting import shapes_right, unused_template_words
 
     for seed in seeds:
         acc = []
-        for w, t in unused_template_words(40, seed, paths=paths):
+        words = unused_template_words(40 if shapes <= 3 else 8, seed, paths=paths, shapes_per_word=shapes,
+                                      unused=unused)
+        for w, t in words:
             if own:
                 t = {k: t[k] for k in w.classes}
             names = list(t)
             ys = [t[k] for k in names]
             x, fy, _ = F.invariant(w.demo, ys, [slice(0, 2)])
             s = max(1, min(len(y) for y in ys) // 64)
-            lab = segment(x, fy, ys, range(len(names)), len(names), s, rule, "once" if own else "subset")
+            lab = segment(x, fy, ys, range(len(names)), len(names), s, rule, "once" if own else "subset", w.demo)
             acc.append(shapes_right(w, types.SimpleNamespace(names=names, labels=lab)))
-        print(f"handwriting seed {seed}, templates on {paths} path, rule {rule}{', own templates, once' if own else ''}: "
+        print(f"handwriting seed {seed}, {shapes} shapes + {unused} unused, templates on {paths} path, rule {rule}{', own templates, once' if own else ''}: "
               f"mean {np.mean(acc):.4f} min {np.min(acc):.3f}", flush=True)
 
 
@@ -192,7 +281,8 @@ def table(step, rule):
             ys = [arr(subs[classes[c]][k]) for c, k in picked]
             x, fy, _ = F.invariant(X, ys, [slice(0, 1), slice(1, 4)])
             s = max(1, min(len(y) for y in ys) // 64)
-            lab = segment(x, fy, [y[:, 1:] for y in ys], [c for c, _ in picked], len(classes), s, rule)
+            lab = segment(x, fy, [y[:, 1:] for y in ys], [c for c, _ in picked], len(classes), s, rule,
+                          demo_position=X[:, 1:])
             accs.append(100 * evaluate.accuracy(lab, truth, data.classes).overall)
         print(f"{task} rule {rule}: one demo per class {np.mean(accs[:-1]):.1f} / min {np.min(accs[:-1]):.1f} "
               f"({len(choices)} choices), all demos {accs[-1]:.1f}", flush=True)
@@ -207,9 +297,11 @@ def main():
     p.add_argument("--paths", choices=("any", "same"), default="any",
                    help="handwriting: templates any other demonstration (the test as filed) or on the word's path")
     p.add_argument("--step", type=int, default=37)
+    p.add_argument("--shapes", type=int, default=3, help="handwriting: shapes per word")
+    p.add_argument("--unused", type=int, default=1, help="handwriting: templates of shapes the word lacks")
     a = p.parse_args()
     if a.what == "handwriting":
-        handwriting(a.seeds, a.rule, a.own, a.paths)
+        handwriting(a.seeds, a.rule, a.own, a.paths, a.shapes, a.unused)
     else:
         table(a.step, a.rule)
 
