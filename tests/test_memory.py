@@ -68,8 +68,10 @@ def test_a_batch_records_the_refusal_and_segments_the_rest():
 
 
 def test_the_warp_formula_is_what_refuses():
-    """The default's limit is WarpSegmenter::working_bytes (docs/beyond.md): a limit just
-    above it passes the check, just below it refuses."""
+    """The default's limits are WarpSegmenter's formulas (docs/beyond.md, "Memory"): the
+    2^C programme's bytes run everything; below them, down to the relaxation's, the call
+    gives the same chain where the relaxation certifies it and a MemoryError saying so
+    where it does not; below those it is refused at once."""
     from pfcs import _pfcs
 
     x = RNG.standard_normal((20_000, 3)).cumsum(axis=0)
@@ -78,15 +80,57 @@ def test_the_warp_formula_is_what_refuses():
     with pytest.raises(MemoryError) as info:
         run(1)
     need = int(str(info.value).split()[2])
-    assert run(need)  # exactly the formula's bytes: accepted
-    with pytest.raises(MemoryError):
-        run(need - 1)
+    want = run(need)  # exactly the formula's bytes: accepted
+    assert want
     # T samples (stride 1: the shortest template is under 64 samples), C = 3 classes,
-    # d = 3: the features, then the exact chain at the automatic stride (2^C states).
+    # d = 3: the features, then the exact chain at the automatic stride (2^C states) or
+    # the relaxation's arrays (the repeat chain, and the C + 1 states of its repairs with a
+    # running minimum each for subset)
     t, d, frames = len(x), 3, sum(len(y) for y in ys)
     features = 8 * (t + frames) * d
     chain = 8 * ((t + 2 * frames) * d + frames + 2 * frames * 4 + 3 * t * 8)
     assert need == features + chain
+    least = features + 8 * ((t + 2 * frames) * d + frames + 2 * frames + 4 * t * 4)
+    assert least < need
+    for limit in (need - 1, least):
+        try:
+            got = run(limit)
+        except MemoryError as e:
+            assert "could not certify" in str(e) and f"needs {need} bytes" in str(e)
+        else:
+            assert [s[:4] for s in got] == [s[:4] for s in want]
+    with pytest.raises(MemoryError, match=f"needs {need} bytes"):
+        run(least - 1)
+
+
+def test_a_programme_beyond_the_limit_certified_or_refused():
+    """Seven sub-tasks with room for the relaxation but not the programme: the default's
+    segmentation where the relaxation certifies it, a MemoryError naming the programme's
+    bytes where not; both happen on these cases, and no other chain is ever returned."""
+    from pfcs import _pfcs
+
+    answered = refused = 0
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        x = rng.standard_normal((2_000, 2)).cumsum(axis=0)
+        # clear cases (pieces of the demonstration, one sub-task unused) and random ones
+        ys = ([x[a:a + 150].copy() for a in range(0, 1800, 300)] if seed % 2 == 0 else
+              [rng.standard_normal((150 + 20 * j, 2)).cumsum(axis=0) for j in range(6)])
+        ys.append(rng.standard_normal((150, 2)).cumsum(axis=0))
+        call = lambda limit: _pfcs.warp(x, ys, list(range(7)), None, "subset", 0, None, features="auto", fixed_resolution=True, memory_limit=limit)  # noqa: E731
+        with pytest.raises(MemoryError) as info:
+            call(1)
+        need = int(str(info.value).split()[2])
+        want = call(need)
+        try:
+            got = call(need // 8)  # the programme's 2^7 states do not fit, the relaxation's do
+        except MemoryError as e:
+            assert "could not certify" in str(e)
+            refused += 1
+        else:
+            assert [s[:4] for s in got] == [s[:4] for s in want]
+            answered += 1
+    assert answered and refused, (answered, refused)
 
 
 def test_the_limit_is_the_memory_available_now(tmp_path):

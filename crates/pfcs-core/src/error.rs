@@ -118,6 +118,16 @@ pub enum Error {
         /// The limit: [`crate::Warper::memory_limit`], or the address space.
         limit: u128,
     },
+    /// The exact `2^C` programme's working arrays would exceed the memory limit, and the
+    /// relaxation, whose arrays fit, did not certify its chain as the programme's optimum
+    /// (an uncertified chain is never returned in its place: the answer does not depend on
+    /// the machine's memory).
+    WarpUncertified {
+        /// The bytes the programme would need.
+        bytes: u128,
+        /// The limit: [`crate::Warper::memory_limit`], or the address space.
+        limit: u128,
+    },
     /// Arrays handed to a lower-level function (score matrix, assignment) disagree in size.
     ShapeMismatch(String),
     /// The computation was stopped by its [`crate::Cancel`] token.
@@ -209,6 +219,15 @@ impl Error {
                  float64), more than the limit of {limit} bytes ({:.1} GiB); pass a larger stride, \
                  fewer sub-tasks (with 'once' or 'subset' and no order the chain has 2^C states) \
                  or split the demonstration into pieces",
+                *bytes as f64 / 2f64.powi(30),
+                *limit as f64 / 2f64.powi(30)
+            ),
+            Error::WarpUncertified { bytes, limit } => format!(
+                "the exact chain over these sub-tasks needs {bytes} bytes ({:.1} GiB: the \
+                 dynamic programme over every subset of the sub-tasks, 2^C states), more than \
+                 the limit of {limit} bytes ({:.1} GiB), and the relaxation that fits in less \
+                 could not certify its chain as optimal; give the order (order=[...]), pass a \
+                 larger stride, fewer sub-tasks or split the demonstration into pieces",
                 *bytes as f64 / 2f64.powi(30),
                 *limit as f64 / 2f64.powi(30)
             ),

@@ -272,6 +272,31 @@ impl Warper {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> u128 {
+        self.bytes(dims, templates, classes, true)
+    }
+
+    /// [`Warper::working_bytes`] without the `2^C` programme: what a call needs whose chain
+    /// the relaxation certifies (the same where no programme would run). Where only this
+    /// fits the limit, the exact chain is returned where the relaxation certifies it, and
+    /// [`Error::WarpTooLarge`] where it does not (never an uncertified chain: the answer
+    /// does not depend on the machine's memory).
+    pub fn certified_bytes(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> u128 {
+        self.bytes(dims, templates, classes, !self.certify)
+    }
+
+    /// The bytes of the working arrays, with or without the `2^C` `programme`.
+    fn bytes(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+        programme: bool,
+    ) -> u128 {
         let (t, d) = (dims.0 as u128, dims.1 as u128);
         let s = if self.stride == 0 {
             auto_stride(templates)
@@ -289,7 +314,7 @@ impl Warper {
         let (states, prefix, per_frame): (u128, bool, u128) = match (&self.order, self.occurrence) {
             (_, Occurrence::Repeat) => (1, false, 1),
             (Some(o), _) => (o.len() as u128 + 1, subset, 1),
-            (None, _) if n_classes <= self.exact_classes.min(MAX_ONCE_CLASSES) => (
+            (None, _) if programme && self.exact(n_classes) => (
                 1u128 << n_classes,
                 false,
                 1u128 << n_classes.saturating_sub(1),
@@ -334,22 +359,24 @@ impl Warper {
         (dims.0 as u128).div_ceil(s) * frames * passes * (dims.1 as u128).max(1)
     }
 
-    /// [`Error::WarpTooLarge`] if [`Warper::working_bytes`] plus `extra` exceed the limit.
+    /// Whether [`Warper::working_bytes`] fit the limit: `Ok(false)` where only
+    /// [`Warper::certified_bytes`] do, [`Error::WarpTooLarge`] (with the former) where
+    /// neither does.
     pub(crate) fn check_memory(
         &self,
         dims: (usize, usize),
         templates: &[ArrayView2<f64>],
         classes: &[usize],
-        extra: u128,
-    ) -> Result<()> {
-        let bytes = self
-            .working_bytes(dims, templates, classes)
-            .saturating_add(extra);
+    ) -> Result<bool> {
         let limit = memory_limit(self.memory_limit);
-        if bytes > limit {
-            return Err(Error::WarpTooLarge { bytes, limit });
+        let bytes = self.working_bytes(dims, templates, classes);
+        if bytes <= limit {
+            return Ok(true);
         }
-        Ok(())
+        if self.certified_bytes(dims, templates, classes) <= limit {
+            return Ok(false);
+        }
+        Err(Error::WarpTooLarge { bytes, limit })
     }
 
     /// Explains `demo` (`T x d`) as a chain of `templates` (each `t_i x d`, class
@@ -389,7 +416,7 @@ impl Warper {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<(Vec<WarpSegment>, i32)> {
-        self.check_memory(demo.dim(), templates, classes, 0)?;
+        self.check_memory(demo.dim(), templates, classes)?;
         let checked = check(demo, templates, classes)?;
         self.chain_checked(demo, templates, classes, checked)
     }
@@ -404,7 +431,7 @@ impl Warper {
         classes: &[usize],
         (n_classes, largest): (usize, f64),
     ) -> Result<(Vec<WarpSegment>, i32)> {
-        self.check_memory(demo.dim(), templates, classes, 0)?;
+        let programme_fits = self.check_memory(demo.dim(), templates, classes)?;
         check_order(self.occurrence, self.order.as_deref(), n_classes)?;
         self.check_advances(templates.len())?;
         let s = if self.stride == 0 {
@@ -441,17 +468,29 @@ impl Warper {
                 .advancing_each(&each)
                 .run(x.view()),
             // the relaxation first, for the rounds a quarter of the exact programme's work
-            // buys: where it meets its bound its chain is the programme's
-            (None, _) if exact => self
-                .certify
-                .then(|| search.certified(relax::rounds_before_exact(n_classes)))
-                .flatten()
-                .or_else(|| {
-                    Chain::of(self.occurrence, &yv, classes, n_classes)
+            // buys (all its rounds where the programme does not fit in memory): where it
+            // meets its bound its chain is the programme's
+            (None, _) if exact => {
+                let rounds = if programme_fits {
+                    relax::rounds_before_exact(n_classes)
+                } else {
+                    relax::ROUNDS
+                };
+                match self.certify.then(|| search.certified(rounds)).flatten() {
+                    Some(chain) => Some(chain),
+                    None if programme_fits => Chain::of(self.occurrence, &yv, classes, n_classes)
                         .polling(cancel)
                         .advancing_each(&each)
-                        .run(x.view())
-                }),
+                        .run(x.view()),
+                    None => {
+                        cancel.check()?;
+                        return Err(Error::WarpUncertified {
+                            bytes: self.working_bytes(demo.dim(), templates, classes),
+                            limit: memory_limit(self.memory_limit),
+                        });
+                    }
+                }
+            }
             (None, _) => search.best(),
         };
         cancel.check()?;
@@ -1251,5 +1290,79 @@ mod tests {
         assert!(msg(run(Occurrence::Subset, vec![])).contains("empty"));
         assert!(run(Occurrence::Subset, vec![2, 0]).is_ok());
         assert_eq!(Occurrence::from_name("Subset").unwrap(), Occurrence::Subset);
+    }
+
+    /// Where the `2^C` programme does not fit the memory limit but the relaxation does, the
+    /// answer is the unlimited call's wherever the relaxation certifies it, and otherwise a
+    /// `WarpUncertified` error: never another chain.
+    #[test]
+    fn a_programme_too_large_for_memory_gives_the_certified_chain_or_an_error() {
+        let (mut answered, mut refused) = (0, 0);
+        for seed in 0..40u64 {
+            let c = 4 + (seed % 4) as usize; // 4 to 7 classes
+            let demo = walk(seed, 30 * c, 2);
+            let ys: Vec<Array2<f64>> = (0..c)
+                .map(|j| {
+                    if seed % 2 == 0 && j + 1 < c {
+                        let a = 30 * j + (seed as usize % 5);
+                        demo.slice(ndarray::s![a..a + 20, ..]).to_owned()
+                    } else {
+                        walk(1000 + 17 * seed + j as u64, 8 + 5 * (j % 3), 2)
+                    }
+                })
+                .collect();
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let classes: Vec<usize> = (0..c).collect();
+            for occurrence in [Occurrence::Once, Occurrence::Subset] {
+                let w = Warper {
+                    occurrence,
+                    stride: 1,
+                    ..Warper::default()
+                };
+                let (programme, least) = (
+                    w.working_bytes(demo.dim(), &views, &classes),
+                    w.certified_bytes(demo.dim(), &views, &classes),
+                );
+                assert!(least < programme);
+                let want = w.segment(demo.view(), &views, &classes).unwrap();
+                let tight = Warper {
+                    memory_limit: Some(least),
+                    ..w.clone()
+                };
+                match tight.segment(demo.view(), &views, &classes) {
+                    Ok(got) => {
+                        answered += 1;
+                        let shape = |s: &[WarpSegment]| {
+                            s.iter()
+                                .map(|g| (g.template, g.start, g.stop))
+                                .collect::<Vec<_>>()
+                        };
+                        assert_eq!(shape(&got), shape(&want), "{occurrence:?} seed {seed}");
+                        for (g, h) in got.iter().zip(&want) {
+                            assert!((g.cost - h.cost).abs() <= 1e-9 * h.cost.abs().max(1e-300));
+                        }
+                    }
+                    Err(Error::WarpUncertified { bytes, limit }) => {
+                        refused += 1;
+                        assert_eq!((bytes, limit), (programme, least));
+                    }
+                    Err(e) => panic!("{occurrence:?} seed {seed}: {e:?}"),
+                }
+                // below the relaxation's own arrays: refused before anything is computed
+                let tighter = Warper {
+                    memory_limit: Some(least - 1),
+                    ..w
+                };
+                assert!(matches!(
+                    tighter.segment(demo.view(), &views, &classes),
+                    Err(Error::WarpTooLarge { bytes, limit }) if bytes == programme && limit == least - 1
+                ));
+            }
+        }
+        // both outcomes occur, so neither branch is vacuous
+        assert!(
+            answered > 0 && refused > 0,
+            "{answered} answered, {refused} refused"
+        );
     }
 }

@@ -211,10 +211,12 @@ impl WarpSegmenter {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<(Vec<WarpSegment>, i32)> {
-        // before anything is read
-        let bytes = self.working_bytes(demo.dim(), templates, classes);
+        // before anything is read; the chain's own check then decides, within what the
+        // features leave, whether the 2^C programme may run
         let limit = memory_limit(self.warper.memory_limit);
-        if bytes > limit {
+        let (features, programme, certified) = self.bytes(demo.dim(), templates, classes);
+        if features.saturating_add(certified) > limit {
+            let bytes = features.saturating_add(programme);
             return Err(Error::WarpTooLarge { bytes, limit });
         }
         let transformed = (self.features == Features::Auto && self.shapes_agree(demo, templates))
@@ -233,6 +235,7 @@ impl WarpSegmenter {
         };
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let mut warper = self.warper.clone();
+        warper.memory_limit = Some(limit - features);
         // where the advance is automatic and the search exact, each template's own pace,
         // from where its changed channels move
         if let Some((_, _, _, changed)) = &transformed {
@@ -281,6 +284,18 @@ impl WarpSegmenter {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> u128 {
+        let (features, programme, _) = self.bytes(dims, templates, classes);
+        features + programme
+    }
+
+    /// The features' bytes, and the chain's [`Warper::working_bytes`] and
+    /// [`Warper::certified_bytes`] (at the automatic stride where the resolution is fixed).
+    fn bytes(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> (u128, u128, u128) {
         let rows = dims.0 as u128 + templates.iter().map(|y| y.nrows() as u128).sum::<u128>();
         let (features, dims) = match self.features {
             Features::Auto => {
@@ -296,7 +311,11 @@ impl WarpSegmenter {
         if self.fixes_resolution(n_classes) {
             w.stride = auto_stride(templates);
         }
-        features + w.working_bytes(dims, templates, classes)
+        (
+            features,
+            w.working_bytes(dims, templates, classes),
+            w.certified_bytes(dims, templates, classes),
+        )
     }
 
     /// Whether the chain is the automatic stride's (the order not given, not `Repeat`, at

@@ -87,8 +87,12 @@ const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
 /// Runs `f` (the core's work) with the GIL released, interruptibly: `f` gets a fresh
 /// [`Cancel`] token, which the core polls every millisecond or so.
 ///
-/// A call predicted to take less than [`SMALL_NS`] runs as [`compute`] runs it (no watch:
-/// it is over before a signal could be acted on). Any other call is computed on the shared
+/// A call predicted to take less than [`SMALL_NS`] (a `serial` one: less than [`LONG_NS`])
+/// runs as [`compute`] runs it (no watch: it is over before a signal could be acted on).
+/// `serial` work (the warp: one thread computes it whatever the pool holds) gains nothing
+/// from the pool's other workers, only the watch; handing a certified default call
+/// (about 1 ms, predicted above [`SMALL_NS`] by the `2^C` programme it may not need) to
+/// the pool cost it 0.5 ms on two threads. Any other call is computed on the shared
 /// pool while this thread waits on the result and, every [`SIGNAL_POLL`], takes the GIL
 /// back for `PyErr_CheckSignals` (which runs Python's signal handlers on the main thread;
 /// elsewhere it does nothing). When a handler raises (Ctrl-C: `KeyboardInterrupt`) the
@@ -97,10 +101,11 @@ const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
 fn run<R: Send>(
     py: Python<'_>,
     predicted_ns: f64,
+    serial: bool,
     f: impl FnOnce(Cancel) -> pfcs_core::Result<R> + Send,
 ) -> Result<pfcs_core::Result<R>, PyErr> {
     let cancel = Cancel::new();
-    let small = predicted_ns < SMALL_NS;
+    let small = predicted_ns < if serial { LONG_NS } else { SMALL_NS };
     let shared = shared_pool().filter(|p| p.current_num_threads() > 1 || predicted_ns >= LONG_NS);
     let pool = match shared {
         Some(pool) if !small => pool,
@@ -209,6 +214,7 @@ fn py_error(e: pfcs_core::Error, name: &dyn Fn(usize) -> String) -> PyErr {
     match e {
         pfcs_core::Error::TooLarge { .. }
         | pfcs_core::Error::WarpTooLarge { .. }
+        | pfcs_core::Error::WarpUncertified { .. }
         | pfcs_core::Error::LabelsTooLarge { .. } => PyMemoryError::new_err(msg),
         pfcs_core::Error::Interrupted => PyKeyboardInterrupt::new_err(msg),
         _ => PyValueError::new_err(msg),
@@ -275,7 +281,7 @@ fn similarity<'py>(
     };
     let (x, y) = (demo.as_array(), subtask.as_array());
     let ns = predicted_ns(&segmenter, x, &[y]);
-    let mut curves = run(py, ns, |cancel| {
+    let mut curves = run(py, ns, false, |cancel| {
         Segmenter {
             cancel,
             ..segmenter
@@ -312,7 +318,7 @@ fn segment<'py>(
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let ns = predicted_ns(&segmenter, x, &ys);
-    let (seg, runs) = run(py, ns, |cancel| {
+    let (seg, runs) = run(py, ns, false, |cancel| {
         let seg = Segmenter {
             cancel,
             ..segmenter
@@ -357,7 +363,7 @@ fn labels<'py>(
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let ns = predicted_ns(&segmenter, x, &ys);
-    let z = run(py, ns, |cancel| {
+    let z = run(py, ns, false, |cancel| {
         Segmenter {
             cancel,
             ..segmenter
@@ -427,7 +433,7 @@ fn warp<'py>(
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
     let ns = warp_ns(&segmenter, x, &ys, &classes);
-    let segs = run(py, ns, |cancel| {
+    let segs = run(py, ns, true, |cancel| {
         let mut segmenter = segmenter;
         segmenter.warper.cancel = cancel;
         if costs {
