@@ -50,20 +50,27 @@ def blocks(x, s):
 
 
 @numba.njit(cache=True)
+def distances(X, Y):
+    """Squared distances of every block of `X` to every frame of `Y`."""
+    out = np.empty((X.shape[0], Y.shape[0]))
+    for b in range(X.shape[0]):
+        for j in range(Y.shape[0]):
+            acc = 0.0
+            for c in range(X.shape[1]):
+                d = X[b, c] - Y[j, c]
+                acc += d * d
+            out[b, j] = acc
+    return out
+
+
+@numba.njit(cache=True)
 def occurrence_costs(X, Y, J, idle, bounded_hold):
     """cost[a, b]: template `Y` entered at frame 0 at block `a`, left from its last frame at
     block `b` (inclusive); advances of 1..J frames (J <= 0: any); with `bounded_hold` a
     frame that is not `idle` may not be held two blocks running."""
     n, m = X.shape[0], Y.shape[0]
     out = np.full((n, n), np.inf)
-    dist = np.empty((n, m))
-    for b in range(n):
-        for j in range(m):
-            acc = 0.0
-            for c in range(X.shape[1]):
-                d = X[b, c] - Y[j, c]
-                acc += d * d
-            dist[b, j] = acc
+    dist = distances(X, Y)
     pa, ph, ca, ch = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     for a in range(n):
         pa[:] = np.inf
@@ -100,14 +107,7 @@ def occurrence_costs_sym(X, Y):
     block (symmetric1: D[b, j] = d[b, j] + min(D[b-1, j], D[b-1, j-1], D[b, j-1]))."""
     n, m = X.shape[0], Y.shape[0]
     out = np.full((n, n), np.inf)
-    dist = np.empty((n, m))
-    for b in range(n):
-        for j in range(m):
-            acc = 0.0
-            for c in range(X.shape[1]):
-                d = X[b, c] - Y[j, c]
-                acc += d * d
-            dist[b, j] = acc
+    dist = distances(X, Y)
     prev, cur = np.empty(m), np.empty(m)
     for a in range(n):
         # row a: entered at frame 0, then skips along the row
@@ -133,14 +133,7 @@ def occurrence_costs_disp(X, P, Y, Q):
     core's one-pass programme cannot express it)."""
     n, m = X.shape[0], Y.shape[0]
     out = np.full((n, n), np.inf)
-    dv = np.empty((n, m))
-    for b in range(n):
-        for j in range(m):
-            acc = 0.0
-            for c in range(X.shape[1]):
-                d = X[b, c] - Y[j, c]
-                acc += d * d
-            dv[b, j] = acc
+    dv = distances(X, Y)
     pa, ca = np.empty(m), np.empty(m)
     for a in range(n):
         pa[:] = np.inf

@@ -938,6 +938,25 @@ mod tests {
     }
 
     /// A deterministic random walk, `n x d`.
+    /// A demonstration and a library of 4 to 7 one-template classes (by `seed`): for even
+    /// seeds a clear case (the templates pieces of the demonstration, one class left out),
+    /// for odd ones random templates, where the relaxation often does not certify.
+    pub(super) fn library_case(seed: u64) -> (Array2<f64>, Vec<Array2<f64>>) {
+        let c = 4 + (seed % 4) as usize;
+        let demo = walk(seed, 30 * c, 2);
+        let ys = (0..c)
+            .map(|j| {
+                if seed % 2 == 0 && j + 1 < c {
+                    let a = 30 * j + (seed as usize % 5);
+                    demo.slice(ndarray::s![a..a + 20, ..]).to_owned()
+                } else {
+                    walk(1000 + 17 * seed + j as u64, 8 + 5 * (j % 3), 2)
+                }
+            })
+            .collect();
+        (demo, ys)
+    }
+
     pub(super) fn walk(seed: u64, n: usize, d: usize) -> Array2<f64> {
         let mut state = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
         let mut next = move || {
@@ -1299,18 +1318,8 @@ mod tests {
     fn a_programme_too_large_for_memory_gives_the_certified_chain_or_an_error() {
         let (mut answered, mut refused) = (0, 0);
         for seed in 0..40u64 {
-            let c = 4 + (seed % 4) as usize; // 4 to 7 classes
-            let demo = walk(seed, 30 * c, 2);
-            let ys: Vec<Array2<f64>> = (0..c)
-                .map(|j| {
-                    if seed % 2 == 0 && j + 1 < c {
-                        let a = 30 * j + (seed as usize % 5);
-                        demo.slice(ndarray::s![a..a + 20, ..]).to_owned()
-                    } else {
-                        walk(1000 + 17 * seed + j as u64, 8 + 5 * (j % 3), 2)
-                    }
-                })
-                .collect();
+            let (demo, ys) = library_case(seed);
+            let c = ys.len();
             let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
             let classes: Vec<usize> = (0..c).collect();
             for occurrence in [Occurrence::Once, Occurrence::Subset] {

@@ -289,7 +289,7 @@ fn chain_cost(segs: &Segments) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::warp::tests::walk;
+    use crate::warp::tests::{library_case, walk};
     use ndarray::Array2;
 
     /// The search over `demo` by `ys` (class `j` each) at the advances `each`.
@@ -317,20 +317,8 @@ mod tests {
         let cancel = Cancel::never();
         let (mut certified_some, mut tried) = (0, 0);
         for seed in 0..40u64 {
-            let c = 4 + (seed % 4) as usize; // 4 to 7 classes
-            let demo = walk(seed, 30 * c, 2);
-            // half the instances clear (the templates pieces of the demonstration, one
-            // class left out), half random templates
-            let ys: Vec<Array2<f64>> = (0..c)
-                .map(|j| {
-                    if seed % 2 == 0 && j + 1 < c {
-                        let a = 30 * j + (seed as usize % 5);
-                        demo.slice(ndarray::s![a..a + 20, ..]).to_owned()
-                    } else {
-                        walk(1000 + 17 * seed + j as u64, 8 + 5 * (j % 3), 2)
-                    }
-                })
-                .collect();
+            let (demo, ys) = library_case(seed);
+            let c = ys.len();
             let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
             let classes: Vec<usize> = (0..c).collect();
             // per-template paces, the classic pattern and any speed among them
