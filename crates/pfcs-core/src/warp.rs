@@ -468,13 +468,13 @@ impl Warper {
                 .advancing_each(&each)
                 .run(x.view()),
             // the relaxation first, for the rounds a quarter of the exact programme's work
-            // buys (all its rounds where the programme does not fit in memory): where it
-            // meets its bound its chain is the programme's
+            // buys (all of it where the programme does not fit in memory): where it meets
+            // its bound its chain is the programme's
             (None, _) if exact => {
                 let rounds = if programme_fits {
                     relax::rounds_before_exact(n_classes)
                 } else {
-                    relax::ROUNDS
+                    relax::rounds_instead_of_exact(n_classes)
                 };
                 match self.certify.then(|| search.certified(rounds)).flatten() {
                     Some(chain) => Some(chain),

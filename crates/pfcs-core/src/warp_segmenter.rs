@@ -236,6 +236,14 @@ impl WarpSegmenter {
         let n_classes = classes.iter().max().map_or(0, |c| c + 1);
         let mut warper = self.warper.clone();
         warper.memory_limit = Some(limit - features);
+        // the chain's refusal in the caller's terms: the features' bytes on both sides
+        let with_features = |e| match e {
+            Error::WarpUncertified { bytes, limit } => Error::WarpUncertified {
+                bytes: bytes + features,
+                limit: limit + features,
+            },
+            e => e,
+        };
         // where the advance is automatic and the search exact, each template's own pace,
         // from where its changed channels move
         if let Some((_, _, _, changed)) = &transformed {
@@ -246,7 +254,7 @@ impl WarpSegmenter {
         let each = warper.advances_for(n_classes, ys.len());
         let fixed = self.fixes_resolution(n_classes) && !ys.is_empty();
         if !fixed {
-            let (segs, k_chain) = warper.chain(x, &ys, classes)?;
+            let (segs, k_chain) = warper.chain(x, &ys, classes).map_err(with_features)?;
             return Ok((segs, k + k_chain));
         }
         let checked = check(x, &ys, classes)?;
@@ -257,7 +265,9 @@ impl WarpSegmenter {
             warper.stride
         };
         warper.stride = s0;
-        let (mut segs, k_chain) = warper.chain_checked(x, &ys, classes, checked)?;
+        let (mut segs, k_chain) = warper
+            .chain_checked(x, &ys, classes, checked)
+            .map_err(with_features)?;
         if asked < s0 {
             let fine = Fine {
                 x,

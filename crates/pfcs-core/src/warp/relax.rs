@@ -47,6 +47,14 @@ pub(super) fn rounds_before_exact(n_classes: usize) -> usize {
     ((1usize << n_classes.saturating_sub(1).min(16)) / 8).min(ROUNDS)
 }
 
+/// The rounds [`Search::certified`] may take where the exact programme does not fit in
+/// memory (the call is refused if none certifies): the programme's whole work (as in
+/// [`rounds_before_exact`]), at most [`ROUNDS`], so a refusal never takes longer than the
+/// programme would have.
+pub(super) fn rounds_instead_of_exact(n_classes: usize) -> usize {
+    ((1usize << n_classes.saturating_sub(1).min(16)) / 2).min(ROUNDS)
+}
+
 /// Most sweeps of neighbour swaps after the rounds (`Once`), in passes per class.
 const SWAP_PASSES: usize = 3;
 
@@ -376,5 +384,8 @@ mod tests {
         );
         let budget: Vec<usize> = (1..=13).map(rounds_before_exact).collect();
         assert_eq!(budget, vec![0, 0, 0, 1, 2, 4, 8, 16, 32, 40, 40, 40, 40]);
+        // where the programme does not fit: its whole work, four times the quarter
+        let instead: Vec<usize> = (1..=13).map(rounds_instead_of_exact).collect();
+        assert_eq!(instead, vec![0, 1, 2, 4, 8, 16, 32, 40, 40, 40, 40, 40, 40]);
     }
 }
