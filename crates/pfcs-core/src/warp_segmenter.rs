@@ -215,8 +215,8 @@ impl WarpSegmenter {
         // features leave, whether the 2^C programme may run
         let limit = memory_limit(self.warper.memory_limit);
         let (features, programme, certified) = self.bytes(demo.dim(), templates, classes);
-        if features.saturating_add(certified) > limit {
-            let bytes = features.saturating_add(programme);
+        if features + certified > limit {
+            let bytes = features + programme;
             return Err(Error::WarpTooLarge { bytes, limit });
         }
         let transformed = (self.features == Features::Auto && self.shapes_agree(demo, templates))
@@ -296,6 +296,19 @@ impl WarpSegmenter {
     ) -> u128 {
         let (features, programme, _) = self.bytes(dims, templates, classes);
         features + programme
+    }
+
+    /// [`WarpSegmenter::working_bytes`] with the chain's [`Warper::certified_bytes`]: the
+    /// least limit a call is tried under (between the two, it is answered where the
+    /// relaxation certifies its chain and refused with [`Error::WarpUncertified`] where not).
+    pub fn certified_bytes(
+        &self,
+        dims: (usize, usize),
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> u128 {
+        let (features, _, certified) = self.bytes(dims, templates, classes);
+        features + certified
     }
 
     /// The features' bytes, and the chain's [`Warper::working_bytes`] and
