@@ -79,7 +79,7 @@ def instance(kind, C, seed):
 
 
 def cost(X, ys, mode, stride, exact_classes=None):
-    rows = _pfcs.warp(X, ys, list(range(len(ys))), None, mode, stride, None, exact_classes)
+    rows, _ = _pfcs.warp(X, ys, list(range(len(ys))), None, mode, stride, None, exact_classes)
     return sum(r[4] for r in rows)
 
 

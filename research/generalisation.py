@@ -216,14 +216,16 @@ def named(max_advance=None):
     for k in range(1, 5):
         lib = {f"{c}#{i}": data.channels(stems[c][i], chans) for c in data.classes for i in range(k)}
         for extra in ({}, {"order": "exact"}) if len(lib) <= 12 else ({},):
-            accs = []
+            accs, gaps = [], []
             for task in sorted(truths):
                 demo, truth = data.channels(task, chans), truths[task].labels(data.classes)
                 seg = pfcs.segment(demo, lib, **kw, **extra)
                 accs.append(100 * evaluate.accuracy(_by_class(seg, data.classes), truth, data.classes).overall)
+                gaps.append(seg.gap)
             how = "order='exact'" if extra else "default"
             print(f"{len(lib)} sub-tasks (the first {k} demonstrations of each class), {how}: "
-                  + " / ".join(f"{a:.1f}" for a in accs) + f", mean {np.mean(accs):.1f}", flush=True)
+                  + " / ".join(f"{a:.1f}" for a in accs) + f", mean {np.mean(accs):.1f}; gaps "
+                  + " / ".join(f"{g:.4f}" for g in gaps), flush=True)
 
 
 def _by_class(seg, classes):
@@ -242,9 +244,10 @@ def long(seeds, n_words, sizes):
         # exact, 2 where the relaxation searches (the true order's chain compared at it)
         at = {} if exact else {"max_advance": 2}
         for seed in seeds:
-            accs, given, alone, cheaper, wrong, less = [], [], [], 0, 0, []
+            accs, given, alone, cheaper, wrong, less, gaps = [], [], [], 0, 0, [], []
             for w, t in unused_template_words(n_words, seed, paths="same", shapes_per_word=n, unused=3):
                 seg = pfcs.segment(w.demo, t)
+                gaps.append(seg.gap)
                 true = pfcs.segment(w.demo, t, order=list(w.classes), **at)
                 accs.append(shapes_right(w, seg))
                 # the order given at the default's own advance (the paces): `true` where exact
@@ -259,7 +262,8 @@ def long(seeds, n_words, sizes):
                   f"{np.mean(accs):.3f} (min {np.min(accs):.3f}), order given {np.mean(given):.3f}"
                   + (f", order='exact' {np.mean(alone):.3f}" if exact else "")
                   + f"; {wrong} words below 0.97, {cheaper} of them with the chain found no dearer "
-                    "than the true order's" + (f" (found / true order's cost {min(less):.3f}-{max(less):.3f})" if less else ""),
+                    "than the true order's" + (f" (found / true order's cost {min(less):.3f}-{max(less):.3f})" if less else "")
+                  + f"; {sum(g == 0 for g in gaps)} of {len(gaps)} chains optimal (gap 0), the largest gap {max(gaps):.4f}",
                   flush=True)
 
 
@@ -285,7 +289,7 @@ def chained(max_advance=None):
         seg = pfcs.segment(demo, lib, **kw)
         accs.append(100 * evaluate.accuracy(_by_class(seg, data.classes), truth, data.classes).overall)
         print(f"recordings {' '.join(tasks[i][-3:] for i in perm)} ({len(truth)} samples): {accs[-1]:.1f}, "
-              f"{len(seg.segments)} segments", flush=True)
+              f"{len(seg.segments)} segments, gap {seg.gap:.4f}", flush=True)
     print(f"mean {np.mean(accs):.1f}")
 
 

@@ -76,7 +76,7 @@ def test_the_warp_formula_is_what_refuses():
 
     x = RNG.standard_normal((20_000, 3)).cumsum(axis=0)
     ys = [x[100:160].copy(), x[5000:5070].copy(), x[9000:9050].copy()]
-    run = lambda limit: _pfcs.warp(x, ys, [0, 1, 2], None, "subset", 0, None, features="auto", fixed_resolution=True, memory_limit=limit)  # noqa: E731
+    run = lambda limit: _pfcs.warp(x, ys, [0, 1, 2], None, "subset", 0, None, features="auto", fixed_resolution=True, memory_limit=limit)[0]  # noqa: E731
     with pytest.raises(MemoryError) as info:
         run(1)
     need = int(str(info.value).split()[2])
@@ -117,7 +117,7 @@ def test_a_programme_beyond_the_limit_certified_or_refused():
         ys = ([x[a:a + 150].copy() for a in range(0, 1800, 300)] if seed % 2 == 0 else
               [rng.standard_normal((150 + 20 * j, 2)).cumsum(axis=0) for j in range(6)])
         ys.append(rng.standard_normal((150, 2)).cumsum(axis=0))
-        call = lambda limit: _pfcs.warp(x, ys, list(range(7)), None, "subset", 0, None, features="auto", fixed_resolution=True, memory_limit=limit)  # noqa: E731
+        call = lambda limit: _pfcs.warp(x, ys, list(range(7)), None, "subset", 0, None, features="auto", fixed_resolution=True, memory_limit=limit)[0]  # noqa: E731
         with pytest.raises(MemoryError) as info:
             call(1)
         need = int(str(info.value).split()[2])

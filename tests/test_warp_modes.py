@@ -27,6 +27,11 @@ SETTINGS = settings(max_examples=50, deadline=None, suppress_health_check=[Healt
 def _engine(X, templates, classes, occurrence, order=None, exact_classes=None, stride=1, max_advance=2):
     """The engine's segments as (class, template, start, stop, cost, confidence) rows, with
     the classic step pattern unless ``max_advance`` is given (None: the automatic one)."""
+    return _engine_gap(X, templates, classes, occurrence, order, exact_classes, stride, max_advance)[0]
+
+
+def _engine_gap(X, templates, classes, occurrence, order=None, exact_classes=None, stride=1, max_advance=2):
+    """:func:`_engine`'s rows and the chain's gap to the optimum."""
     return _pfcs.warp(np.asarray(X, float), [np.asarray(y, float) for y in templates], list(classes), None,
                       occurrence, stride, order, exact_classes, max_advance=max_advance)
 
@@ -123,13 +128,22 @@ def test_relaxation_is_feasible_and_never_below_the_optimum(case, occurrence):
     X, templates, classes, step = case
     want = ref_warp_cost(X, templates, classes, occurrence)
     try:
-        rows = _engine(X, templates, classes, occurrence, exact_classes=0)
+        rows, gap = _engine_gap(X, templates, classes, occurrence, exact_classes=0)
     except ValueError as e:
         assert "too short" in str(e)
         # The relaxation only fails where its relaxed (repeat) chain or its repairs do not fit.
         return
     got = sum(r[4] for r in rows)
-    assert got >= want - 1e-9 * max(want, step**2) - 1e-12
+    tol = 1e-9 * max(want, step**2) + 1e-12
+    assert got >= want - tol
+    # the gap it reports is to a true lower bound: got (1 - gap) is never above the optimum,
+    # and 0 only where the chain is optimal
+    assert 0.0 <= gap <= 1.0
+    assert got * (1.0 - gap) <= want + tol
+    if gap == 0.0:
+        assert got <= want + tol
+    # the exact programme's chain has no gap
+    assert _engine_gap(X, templates, classes, occurrence)[1] == 0.0
     used = [r[0] for r in rows]
     assert len(set(used)) == len(used)
     if occurrence == "once":
@@ -324,7 +338,7 @@ def test_max_advance_segment_costs_are_the_references_alignments(seed, advance):
     X = X + rng.normal(0, 0.05, X.shape)
     core = 2**63 - 1 if advance == math.inf else advance
     try:
-        rows = _pfcs.warp(X, templates, [0, 1, 2], None, "repeat", 1, None, None, max_advance=core)
+        rows, _ = _pfcs.warp(X, templates, [0, 1, 2], None, "repeat", 1, None, None, max_advance=core)
     except ValueError as e:
         assert "too short" in str(e)
         return

@@ -59,7 +59,7 @@ def warp(
     memory_limit: Optional[int] = None,
     costs: bool = True,
     max_advance: Optional[int] = None,
-) -> list[tuple[int, int, int, int, float, float]]: ...
+) -> tuple[list[tuple[int, int, int, int, float, float]], float]: ...
 class WarpStream:
     def __init__(
         self,

@@ -78,6 +78,13 @@ class Segmentation:
         The labels as runs in time order, covering every sample.
     metric, mode, method : str
         The choices that produced this result.
+    gap : float
+        ``metric="warp"``: how far the chain's total cost may be above the optimum of its
+        problem, relative to it. 0 where the chain is exact (up to 12 sub-tasks, a given
+        ``order``, ``mode="repeat"``); above 12 sub-tasks with the order unknown, ``(cost -
+        bound) / cost`` for the relaxation's best lower bound (1 where it has none). It
+        says whether the search found the optimum, not whether the optimum is the right
+        segmentation. ``nan`` for the paper's metrics.
     """
 
     labels: np.ndarray
@@ -89,6 +96,7 @@ class Segmentation:
     method: str
     template_labels: tuple[int, ...] = ()
     confidence: tuple[float, ...] = ()
+    gap: float = math.nan
 
     @functools.cached_property
     def scores(self) -> np.ndarray:
@@ -115,6 +123,7 @@ class Segmentation:
             "metric": self.metric,
             "mode": self.mode,
             "names": list(self.names),
+            "gap": None if math.isnan(self.gap) else self.gap,
             "segments": [
                 {
                     **s._asdict(),
@@ -466,7 +475,7 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, featu
     if isinstance(order, str) and order != "exact":
         raise ValueError(f"order must be None, 'exact' or a sequence of sub-task names, got {order!r}")
     classes = None if order in (None, "exact") else _order_indices(order, names, mode)
-    rows = _pfcs.warp(x, ys, owner, messages, mode, stride, classes, runner_up=costs,
+    rows, gap = _pfcs.warp(x, ys, owner, messages, mode, stride, classes, runner_up=costs,
                       features=features, channels=channels, fixed_resolution=order is None, memory_limit=_memory.limit(),
                       costs=costs, max_advance=_max_advance(max_advance))
     labels = np.empty(len(x), dtype=np.int64)
@@ -475,7 +484,8 @@ def _warp(x, ys, owner, names, messages, mode, method, stride, order=None, featu
         labels[start:stop] = cls
         segments.append(Segment(cls, names[cls], start, stop, 0.0 - cost))  # not -0.0
         confidence.append(conf)
-    return Segmentation(labels, (), names, tuple(segments), "warp", mode, method, tuple(owner), tuple(confidence))
+    return Segmentation(labels, (), names, tuple(segments), "warp", mode, method, tuple(owner), tuple(confidence),
+                        gap)
 
 
 def similarity(demo: ArrayLike, template: ArrayLike, metric: str = "cos", method: str = "auto") -> np.ndarray:

@@ -394,8 +394,23 @@ impl Warper {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
-        let (segs, k) = self.chain(demo, templates, classes)?;
-        scale_costs(segs, k)
+        Ok(self.segment_with_gap(demo, templates, classes)?.0)
+    }
+
+    /// [`Warper::segment`] and how far the chain's total cost may be above the optimum of
+    /// its problem, relative to it: 0 where the chain is exact (a known order, `Repeat`, the
+    /// `2^C` programme or its certified equal), else `(cost - bound) / cost` for the
+    /// relaxation's best lower bound (above [`MAX_ONCE_CLASSES`] sub-tasks with the order
+    /// unknown), 1 where it has none. The gap says whether the search found the optimum,
+    /// not whether the optimum is the right segmentation.
+    pub fn segment_with_gap(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<(Vec<WarpSegment>, f64)> {
+        let (segs, k, gap) = self.chain(demo, templates, classes)?;
+        Ok((scale_costs(segs, k)?, gap))
     }
 
     /// [`Warper::segment`] with `cost` and `runner_up` as computed, on the data scaled to
@@ -409,13 +424,14 @@ impl Warper {
         Ok(self.chain(demo, templates, classes)?.0)
     }
 
-    /// The chain with its costs `2^-k` times those at the input's scale.
+    /// The chain with its costs `2^-k` times those at the input's scale, and its gap to the
+    /// optimum ([`Warper::segment_with_gap`]).
     pub(crate) fn chain(
         &self,
         demo: ArrayView2<f64>,
         templates: &[ArrayView2<f64>],
         classes: &[usize],
-    ) -> Result<(Vec<WarpSegment>, i32)> {
+    ) -> Result<(Vec<WarpSegment>, i32, f64)> {
         self.check_memory(demo.dim(), templates, classes)?;
         let checked = check(demo, templates, classes)?;
         self.chain_checked(demo, templates, classes, checked)
@@ -430,7 +446,7 @@ impl Warper {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
         (n_classes, largest): (usize, f64),
-    ) -> Result<(Vec<WarpSegment>, i32)> {
+    ) -> Result<(Vec<WarpSegment>, i32, f64)> {
         let programme_fits = self.check_memory(demo.dim(), templates, classes)?;
         check_order(self.occurrence, self.order.as_deref(), n_classes)?;
         self.check_advances(templates.len())?;
@@ -458,6 +474,8 @@ impl Warper {
             cancel,
             advance: &each,
         };
+        // 0 where the chain is the exact programme's (or certified), else the relaxation's
+        let mut gap = 0.0;
         let found = match (&self.order, self.occurrence) {
             (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
                 .polling(cancel)
@@ -491,7 +509,10 @@ impl Warper {
                     }
                 }
             }
-            (None, _) => search.best(),
+            (None, _) => search.best().map(|(found, g)| {
+                gap = g;
+                found
+            }),
         };
         cancel.check()?;
         let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, &each, self.occurrence))?;
@@ -519,7 +540,7 @@ impl Warper {
             })
             .collect();
         cancel.check()?;
-        Ok((segs, -2 * unit.k()))
+        Ok((segs, -2 * unit.k(), gap))
     }
 }
 
@@ -1373,5 +1394,56 @@ mod tests {
             answered > 0 && refused > 0,
             "{answered} answered, {refused} refused"
         );
+    }
+
+    /// The relaxation's gap is to a true lower bound: its chain's cost times `1 - gap` is
+    /// never above the exact programme's optimum, a gap of 0 only comes with the optimum,
+    /// and the exact programme reports none.
+    #[test]
+    fn the_relaxations_gap_bounds_the_optimum() {
+        let (mut open, mut worse) = (0, 0);
+        for seed in 0..40u64 {
+            let (demo, ys) = library_case(seed);
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let classes: Vec<usize> = (0..ys.len()).collect();
+            for occurrence in [Occurrence::Once, Occurrence::Subset] {
+                let exact = Warper {
+                    occurrence,
+                    stride: 1,
+                    max_advance: 2,
+                    ..Warper::default()
+                };
+                let relaxed = Warper {
+                    exact_classes: 0,
+                    ..exact.clone()
+                };
+                let total = |s: &[WarpSegment]| s.iter().map(|g| g.cost).sum::<f64>();
+                let (best, none) = exact
+                    .segment_with_gap(demo.view(), &views, &classes)
+                    .unwrap();
+                assert_eq!(none, 0.0);
+                let Ok((found, gap)) = relaxed.segment_with_gap(demo.view(), &views, &classes)
+                else {
+                    continue; // the relaxation's repairs may not fit where the programme does
+                };
+                let (opt, got) = (total(&best), total(&found));
+                let tol = 1e-9 * opt.abs().max(1e-300);
+                assert!(
+                    (0.0..=1.0).contains(&gap),
+                    "{occurrence:?} seed {seed}: {gap}"
+                );
+                assert!(got * (1.0 - gap) <= opt + tol, "{occurrence:?} seed {seed}");
+                if gap == 0.0 {
+                    assert!(
+                        got <= opt + tol,
+                        "{occurrence:?} seed {seed}: no gap, not optimal"
+                    );
+                }
+                open += (gap > 0.0) as usize;
+                worse += (got > opt + tol) as usize;
+            }
+        }
+        // some chains are not optimal, so the gap's zero is tested, not assumed
+        assert!(worse > 0 && open >= worse, "{worse} worse, {open} open");
     }
 }

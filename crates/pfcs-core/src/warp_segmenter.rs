@@ -188,8 +188,30 @@ impl WarpSegmenter {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
-        let (segs, k) = self.chain(demo, templates, classes)?;
-        scale_costs(segs, k)
+        Ok(self.segment_with_gap(demo, templates, classes)?.0)
+    }
+
+    /// [`WarpSegmenter::segment`] and the chain's gap to the optimum, as
+    /// [`Warper::segment_with_gap`] gives it (0 where the chain is exact).
+    pub fn segment_with_gap(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<(Vec<WarpSegment>, f64)> {
+        let (segs, k, gap) = self.chain(demo, templates, classes)?;
+        Ok((scale_costs(segs, k)?, gap))
+    }
+
+    /// [`WarpSegmenter::segment_unscaled`] and the chain's gap to the optimum.
+    pub fn segment_unscaled_with_gap(
+        &self,
+        demo: ArrayView2<f64>,
+        templates: &[ArrayView2<f64>],
+        classes: &[usize],
+    ) -> Result<(Vec<WarpSegment>, f64)> {
+        let (segs, _, gap) = self.chain(demo, templates, classes)?;
+        Ok((segs, gap))
     }
 
     /// [`WarpSegmenter::segment`] with `cost` and `runner_up` as computed (at the scale the
@@ -204,13 +226,14 @@ impl WarpSegmenter {
         Ok(self.chain(demo, templates, classes)?.0)
     }
 
-    /// The chain with its costs `2^-k` times those [`WarpSegmenter::segment`] returns.
+    /// The chain with its costs `2^-k` times those [`WarpSegmenter::segment`] returns, and
+    /// its gap to the optimum.
     fn chain(
         &self,
         demo: ArrayView2<f64>,
         templates: &[ArrayView2<f64>],
         classes: &[usize],
-    ) -> Result<(Vec<WarpSegment>, i32)> {
+    ) -> Result<(Vec<WarpSegment>, i32, f64)> {
         // before anything is read; the chain's own check then decides, within what the
         // features leave, whether the 2^C programme may run
         let limit = memory_limit(self.warper.memory_limit);
@@ -254,8 +277,8 @@ impl WarpSegmenter {
         let each = warper.advances_for(n_classes, ys.len());
         let fixed = self.fixes_resolution(n_classes) && !ys.is_empty();
         if !fixed {
-            let (segs, k_chain) = warper.chain(x, &ys, classes).map_err(with_features)?;
-            return Ok((segs, k + k_chain));
+            let (segs, k_chain, gap) = warper.chain(x, &ys, classes).map_err(with_features)?;
+            return Ok((segs, k + k_chain, gap));
         }
         let checked = check(x, &ys, classes)?;
         let s0 = auto_stride(&ys);
@@ -265,7 +288,7 @@ impl WarpSegmenter {
             warper.stride
         };
         warper.stride = s0;
-        let (mut segs, k_chain) = warper
+        let (mut segs, k_chain, gap) = warper
             .chain_checked(x, &ys, classes, checked)
             .map_err(with_features)?;
         if asked < s0 {
@@ -281,7 +304,7 @@ impl WarpSegmenter {
             fine.refine(&mut segs, s0, warper.runner_up);
             warper.cancel.check()?;
         }
-        Ok((segs, k + k_chain))
+        Ok((segs, k + k_chain, gap))
     }
 
     /// The bytes [`WarpSegmenter::segment`] allocates for a demonstration of `dims`, from

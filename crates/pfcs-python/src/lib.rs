@@ -378,7 +378,7 @@ fn labels<'py>(
 type WarpRow = (usize, usize, usize, usize, f64, f64);
 
 /// warp(demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=True)
-///     -> [(class, template, start, stop, cost, confidence)]
+///     -> ([(class, template, start, stop, cost, confidence)], gap)
 ///
 /// One-stage dynamic time warping of class-labelled templates over the demonstration;
 /// `order`: the classes in the order performed, if known; `exact_classes`: most classes
@@ -390,7 +390,9 @@ type WarpRow = (usize, usize, usize, usize, f64, f64);
 /// `costs=False` returns the costs as computed (the data scaled to [1, 2)), for the labels
 /// alone: nothing can then be out of float64's range; `max_advance`: the most template
 /// frames one block may advance (`Warper::max_advance`; by default `AUTO_ADVANCE`: any
-/// number where the chain is solved exactly, 2 where the relaxation searches).
+/// number where the chain is solved exactly, 2 where the relaxation searches). `gap`: how
+/// far the chain's cost may be above its problem's optimum, relative to it
+/// (`Warper::segment_with_gap`: 0 where exact).
 #[pyfunction]
 #[pyo3(signature = (demo, templates, classes, names, occurrence, stride, order=None, exact_classes=None, runner_up=true, features="raw", channels=None, fixed_resolution=false, memory_limit=None, costs=true, max_advance=None))]
 #[allow(clippy::too_many_arguments)]
@@ -411,7 +413,7 @@ fn warp<'py>(
     memory_limit: Option<u128>,
     costs: bool,
     max_advance: Option<usize>,
-) -> PyResult<Vec<WarpRow>> {
+) -> PyResult<(Vec<WarpRow>, f64)> {
     let warper = Warper {
         occurrence: parse::<Occurrence>(occurrence)?,
         stride,
@@ -433,20 +435,21 @@ fn warp<'py>(
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
     let ns = warp_ns(&segmenter, x, &ys, &classes);
-    let segs = run(py, ns, true, |cancel| {
+    let (segs, gap) = run(py, ns, true, |cancel| {
         let mut segmenter = segmenter;
         segmenter.warper.cancel = cancel;
         if costs {
-            segmenter.segment(x, &ys, &classes)
+            segmenter.segment_with_gap(x, &ys, &classes)
         } else {
-            segmenter.segment_unscaled(x, &ys, &classes)
+            segmenter.segment_unscaled_with_gap(x, &ys, &classes)
         }
     })?
     .map_err(|e| py_error(e, &|i| subtask_name(names.as_deref(), i)))?;
-    Ok(segs
+    let rows = segs
         .into_iter()
         .map(|s| (s.class, s.template, s.start, s.stop, s.cost, s.confidence()))
-        .collect())
+        .collect();
+    Ok((rows, gap))
 }
 
 /// The transformed demonstration, templates and each channel's kind ("level" or "change").

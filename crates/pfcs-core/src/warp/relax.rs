@@ -55,6 +55,19 @@ pub(super) fn rounds_instead_of_exact(n_classes: usize) -> usize {
     ((1usize << n_classes.saturating_sub(1).min(16)) / 2).min(ROUNDS)
 }
 
+/// How far a chain of `cost` may be from the optimum, given a lower `bound` on it: `(cost -
+/// bound) / cost`, 0 where it meets the bound (to the relative `1e-9` of a certificate, or
+/// where both are 0), 1 where nothing is known (no bound, or one below 0).
+pub(super) fn gap(cost: f64, bound: f64) -> f64 {
+    if cost - bound <= 1e-9 * cost.abs() {
+        0.0
+    } else if bound > 0.0 {
+        ((cost - bound) / cost).min(1.0)
+    } else {
+        1.0
+    }
+}
+
 /// Most sweeps of neighbour swaps after the rounds (`Once`), in passes per class.
 const SWAP_PASSES: usize = 3;
 
@@ -71,15 +84,16 @@ pub(super) struct Search<'a> {
 }
 
 impl Search<'_> {
-    /// The best chain found; `None` if no chain fits.
-    pub(super) fn best(&self) -> Option<Segments> {
+    /// The best chain found and its [`gap`] to the relaxation's lower bound; `None` if no
+    /// chain fits.
+    pub(super) fn best(&self) -> Option<(Segments, f64)> {
         let (mut best, bound, _) = self.rounds(ROUNDS);
         if self.occurrence == Occurrence::Once {
             if let Some(found) = best.take() {
                 best = Some(self.swap_search(found, bound));
             }
         }
-        best.map(|(_, s)| s)
+        best.map(|(cost, s)| (s, gap(cost, bound)))
     }
 
     /// The chain [`Search::best`] finds within `max_rounds` rounds where it meets the lower
