@@ -126,6 +126,7 @@ impl Search<'_> {
         let subset = occurrence == Occurrence::Subset;
         let mut price = vec![0.0; n_classes];
         let mut best: Option<(f64, Segments)> = None;
+        let mut repaired = std::collections::HashSet::new();
         let (mut bound, mut theta, mut stall) = (f64::NEG_INFINITY, 1.0, 0);
         for _ in 0..max_rounds {
             if cancel.is_cancelled() {
@@ -161,11 +162,16 @@ impl Search<'_> {
             let candidate = if feasible {
                 Some(relaxed.clone())
             } else {
+                // an order repaired in an earlier round gives the chain it gave then
                 let order = self.order_of(&relaxed);
-                Chain::ordered(occurrence, ys, classes, &order)
-                    .polling(cancel)
-                    .advancing_each(advance)
-                    .run(x)
+                if repaired.insert(order.clone()) {
+                    Chain::ordered(occurrence, ys, classes, &order)
+                        .polling(cancel)
+                        .advancing_each(advance)
+                        .run(x)
+                } else {
+                    None
+                }
             };
             if let Some(c) = candidate {
                 let u = chain_cost(&c);
