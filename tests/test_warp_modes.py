@@ -411,3 +411,56 @@ def test_max_advance_reaches_the_relaxation():
     names = {a: [s.name for s in pfcs.segment(X, subs, max_advance=a).segments] for a in (2, 5, None)}
     assert names[5] == order
     assert names[2] != order and names[None] == names[2]
+
+
+def _noisy_library_task(seed):
+    """14 random sub-tasks, 12 of them performed in a random order with heavy noise."""
+    rng = np.random.default_rng(seed)
+    subs = {f"s{i}": np.cumsum(rng.normal(size=(60 + 5 * i, 2)), 0) for i in range(14)}
+    order = list(subs)
+    rng.shuffle(order)
+    order = order[:12]
+    parts, at = [], np.zeros(2)
+    for k in order:
+        p = subs[k] - subs[k][0] + at + rng.normal(0, 1.0, subs[k].shape)
+        parts.append(p)
+        at = p[-1]
+    return np.concatenate(parts), subs, order
+
+
+def test_the_gap_bounds_every_chain_through_the_public_call():
+    """Segmentation.gap above 12 sub-tasks: the found cost times 1 - gap is a lower bound,
+    so no chain (here the one in the order performed) costs less; 0 where exact; nan for the
+    paper's metrics; in to_dict."""
+    cost = lambda seg: -sum(s.score for s in seg.segments)  # noqa: E731
+    opened = 0
+    for seed in range(30):
+        X, subs, order = _noisy_library_task(seed)
+        seg = pfcs.segment(X, subs)
+        assert 0.0 <= seg.gap <= 1.0
+        given = pfcs.segment(X, subs, order=order)
+        assert given.gap == 0.0
+        tol = 1e-9 * cost(given)
+        assert cost(seg) * (1.0 - seg.gap) <= cost(given) + tol
+        if seg.gap == 0.0:
+            assert cost(seg) <= cost(given) + tol  # no gap: the optimum, never dearer
+        opened += seg.gap > 0
+        assert seg.to_dict()["gap"] == seg.gap
+    assert opened  # the bound's property is exercised where it is not met
+    few = {k: subs[k] for k in list(subs)[:5]}
+    assert pfcs.segment(X, few).gap == 0.0
+    paper = pfcs.segment(X, few, metric="cos", mode="gaps")
+    assert math.isnan(paper.gap) and paper.to_dict()["gap"] is None
+
+
+def test_the_cli_says_when_the_chain_may_not_be_the_optimum():
+    import dataclasses
+
+    from pfcs.cli import _gap_note
+
+    X, subs, _ = _noisy_library_task(0)
+    seg = pfcs.segment(X, subs)
+    assert _gap_note(dataclasses.replace(seg, gap=0.0)) is None
+    assert _gap_note(dataclasses.replace(seg, gap=math.nan)) is None
+    note = _gap_note(dataclasses.replace(seg, gap=0.05))
+    assert "5% above the optimum" in note and "--order" in note

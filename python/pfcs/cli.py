@@ -38,6 +38,14 @@ def _segments_table(seg: Segmentation) -> str:
     return "\n".join("  ".join(c.rjust(w) if i != 1 else c.ljust(w) for i, (c, w) in enumerate(zip(r, widths))) for r in rows)
 
 
+def _gap_note(seg: Segmentation) -> Optional[str]:
+    """What to say where the chain may not be the optimum (``seg.gap`` above 0)."""
+    if not seg.gap > 0:  # 0, or nan for the paper's metrics
+        return None
+    return (f"the chain's cost may be up to {100 * seg.gap:.2g}% above the optimum (the search above 12 "
+            "sub-tasks did not certify it); --order A,B,... solves the chain in that order exactly")
+
+
 def _write_result(seg: Segmentation, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() == ".json":
@@ -211,6 +219,8 @@ def cmd_segment(args: argparse.Namespace) -> int:
                   **{k: v for k, v in warp_options.items() if v is not None})
     print(f"{args.demo}: {len(demo)} samples x {demo.shape[1]} dims, metric {seg.metric}, mode {seg.mode}, smoothing {smooth.spec}")
     print(_segments_table(seg))
+    if _gap_note(seg):
+        print(_gap_note(seg))
     if args.out:
         _write_result(seg, Path(args.out))
         print(f"wrote {args.out}")
