@@ -219,8 +219,9 @@ def cmd_segment(args: argparse.Namespace) -> int:
                   **{k: v for k, v in warp_options.items() if v is not None})
     print(f"{args.demo}: {len(demo)} samples x {demo.shape[1]} dims, metric {seg.metric}, mode {seg.mode}, smoothing {smooth.spec}")
     print(_segments_table(seg))
-    if _gap_note(seg):
-        print(_gap_note(seg))
+    note = _gap_note(seg)
+    if note:
+        print(note)
     if args.out:
         _write_result(seg, Path(args.out))
         print(f"wrote {args.out}")

@@ -474,17 +474,22 @@ impl Warper {
             cancel,
             advance: &each,
         };
-        // 0 where the chain is the exact programme's (or certified), else the relaxation's
-        let mut gap = 0.0;
-        let found = match (&self.order, self.occurrence) {
-            (Some(order), occurrence) => Chain::ordered(occurrence, &yv, classes, order)
-                .polling(cancel)
-                .advancing_each(&each)
-                .run(x.view()),
-            (None, Occurrence::Repeat) => Chain::of(Occurrence::Repeat, &yv, classes, n_classes)
-                .polling(cancel)
-                .advancing_each(&each)
-                .run(x.view()),
+        // the gap is 0 where the chain is exact (the exact programme's, or certified)
+        let (found, gap) = match (&self.order, self.occurrence) {
+            (Some(order), occurrence) => (
+                Chain::ordered(occurrence, &yv, classes, order)
+                    .polling(cancel)
+                    .advancing_each(&each)
+                    .run(x.view()),
+                0.0,
+            ),
+            (None, Occurrence::Repeat) => (
+                Chain::of(Occurrence::Repeat, &yv, classes, n_classes)
+                    .polling(cancel)
+                    .advancing_each(&each)
+                    .run(x.view()),
+                0.0,
+            ),
             // the relaxation first, for the rounds a quarter of the exact programme's work
             // buys (all of it where the programme does not fit in memory): where it meets
             // its bound its chain is the programme's
@@ -494,7 +499,7 @@ impl Warper {
                 } else {
                     relax::rounds_instead_of_exact(n_classes)
                 };
-                match self.certify.then(|| search.certified(rounds)).flatten() {
+                let chain = match self.certify.then(|| search.certified(rounds)).flatten() {
                     Some(chain) => Some(chain),
                     None if programme_fits => Chain::of(self.occurrence, &yv, classes, n_classes)
                         .polling(cancel)
@@ -507,12 +512,12 @@ impl Warper {
                             limit: memory_limit(self.memory_limit),
                         });
                     }
-                }
+                };
+                (chain, 0.0)
             }
-            (None, _) => search.best().map(|(found, g)| {
-                gap = g;
-                found
-            }),
+            (None, _) => search
+                .best()
+                .map_or((None, 0.0), |(chain, gap)| (Some(chain), gap)),
         };
         cancel.check()?;
         let found = found.ok_or_else(|| no_alignment(demo.nrows(), s, &each, self.occurrence))?;

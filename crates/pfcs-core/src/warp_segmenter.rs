@@ -223,7 +223,7 @@ impl WarpSegmenter {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<Vec<WarpSegment>> {
-        Ok(self.chain(demo, templates, classes)?.0)
+        Ok(self.segment_unscaled_with_gap(demo, templates, classes)?.0)
     }
 
     /// The chain with its costs `2^-k` times those [`WarpSegmenter::segment`] returns, and

@@ -81,15 +81,23 @@ fn compute<R: Send>(small: bool, f: impl FnOnce() -> R + Send) -> R {
 /// a few tens of milliseconds, the cost model's error included).
 const LONG_NS: f64 = 3e7;
 
+/// Whether the core can spread a call's work over the pool's threads (the paper's metrics)
+/// or computes it on one whatever the pool holds (the warp).
+#[derive(Clone, Copy)]
+enum Work {
+    Parallel,
+    Serial,
+}
+
 /// How often the calling thread checks for signals (Ctrl-C) while the core computes.
 const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// Runs `f` (the core's work) with the GIL released, interruptibly: `f` gets a fresh
 /// [`Cancel`] token, which the core polls every millisecond or so.
 ///
-/// A call predicted to take less than [`SMALL_NS`] (a `serial` one: less than [`LONG_NS`])
+/// A call predicted to take less than [`SMALL_NS`] ([`Work::Serial`]: less than [`LONG_NS`])
 /// runs as [`compute`] runs it (no watch: it is over before a signal could be acted on).
-/// `serial` work (the warp: one thread computes it whatever the pool holds) gains nothing
+/// Serial work (the warp: one thread computes it whatever the pool holds) gains nothing
 /// from the pool's other workers, only the watch; handing a certified default call
 /// (about 1 ms, predicted above [`SMALL_NS`] by the `2^C` programme it may not need) to
 /// the pool cost it 0.5 ms on two threads. Any other call is computed on the shared
@@ -101,11 +109,15 @@ const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
 fn run<R: Send>(
     py: Python<'_>,
     predicted_ns: f64,
-    serial: bool,
+    work: Work,
     f: impl FnOnce(Cancel) -> pfcs_core::Result<R> + Send,
 ) -> Result<pfcs_core::Result<R>, PyErr> {
     let cancel = Cancel::new();
-    let small = predicted_ns < if serial { LONG_NS } else { SMALL_NS };
+    let small = predicted_ns
+        < match work {
+            Work::Serial => LONG_NS,
+            Work::Parallel => SMALL_NS,
+        };
     let shared = shared_pool().filter(|p| p.current_num_threads() > 1 || predicted_ns >= LONG_NS);
     let pool = match shared {
         Some(pool) if !small => pool,
@@ -281,7 +293,7 @@ fn similarity<'py>(
     };
     let (x, y) = (demo.as_array(), subtask.as_array());
     let ns = predicted_ns(&segmenter, x, &[y]);
-    let mut curves = run(py, ns, false, |cancel| {
+    let mut curves = run(py, ns, Work::Parallel, |cancel| {
         Segmenter {
             cancel,
             ..segmenter
@@ -318,7 +330,7 @@ fn segment<'py>(
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let ns = predicted_ns(&segmenter, x, &ys);
-    let (seg, runs) = run(py, ns, false, |cancel| {
+    let (seg, runs) = run(py, ns, Work::Parallel, |cancel| {
         let seg = Segmenter {
             cancel,
             ..segmenter
@@ -363,7 +375,7 @@ fn labels<'py>(
     let x = demo.as_array();
     let ys: Vec<_> = subtasks.iter().map(|y| y.as_array()).collect();
     let ns = predicted_ns(&segmenter, x, &ys);
-    let z = run(py, ns, false, |cancel| {
+    let z = run(py, ns, Work::Parallel, |cancel| {
         Segmenter {
             cancel,
             ..segmenter
@@ -435,7 +447,7 @@ fn warp<'py>(
     let x = demo.as_array();
     let ys: Vec<_> = templates.iter().map(|y| y.as_array()).collect();
     let ns = warp_ns(&segmenter, x, &ys, &classes);
-    let (segs, gap) = run(py, ns, true, |cancel| {
+    let (segs, gap) = run(py, ns, Work::Serial, |cancel| {
         let mut segmenter = segmenter;
         segmenter.warper.cancel = cancel;
         if costs {
