@@ -12,40 +12,49 @@ with noise 0.1, larger than the motion between samples). Per cell: the mean and 
 relative gap (approx - exact) / exact and how many instances the relaxation solved exactly
 (to 1e-9), and the mean time of one call of each.
 
-Measured (2-core VM, `RAYON_NUM_THREADS=1 python benches/warp_gap.py --n 6`; 40 rounds of
-pricing and repair, then up to 3C neighbour swaps for "once"):
+Both calls use the classic step pattern (``max_advance=2``, the relaxation's; an automatic
+advance is unbounded in the exact programme, so without it the two would solve different
+problems: from the unbounded automatic advance, 2026-12-23, until this was fixed on
+2026-12-24 the script printed gaps of 100-2300 %).
+
+Measured (2-core VM, `RAYON_NUM_THREADS=1 python benches/warp_gap.py --n 6`; rounds of
+pricing and repair until 40 in a row find no better chain, then up to 3C neighbour swaps
+for "once"; with a fixed 40 rounds, before 2026-12-24, the same gaps except random 11
+once, 3.07 % mean and 0/6 exact: one instance is now solved exactly, and another's
+neighbour swaps, starting from a better chain, end 1.0 % higher; the other 178 of the 180
+instances give the same cost):
 
     kind          C mode      mean gap    max gap   exact  t exact  t relax
-    random        8 once         0.80%      3.59%   4/6     0.007s   0.012s
-    random        8 subset       0.00%      0.00%   6/6     0.004s   0.000s
-    random        9 once         0.29%      0.76%   3/6     0.012s   0.010s
-    random        9 subset       0.00%      0.00%   6/6     0.012s   0.000s
-    random       10 once         0.55%      1.54%   2/6     0.030s   0.013s
-    random       10 subset       0.00%      0.00%   6/6     0.024s   0.000s
-    random       11 once         3.07%      5.70%   0/6     0.077s   0.021s
-    random       11 subset       0.00%      0.00%   6/6     0.075s   0.001s
-    random       12 once         3.75%      6.23%   0/6     0.143s   0.020s
-    random       12 subset      -0.00%      0.00%   6/6     0.150s   0.001s
-    structured    8 once         0.00%      0.00%   6/6     0.007s   0.010s
-    structured    8 subset       0.00%      0.00%   6/6     0.008s   0.000s
-    structured    9 once         0.00%      0.00%   6/6     0.019s   0.023s
-    structured    9 subset       0.00%      0.00%   6/6     0.020s   0.001s
-    structured   10 once         1.70%     10.23%   5/6     0.056s   0.024s
-    structured   10 subset       0.00%      0.00%   6/6     0.055s   0.001s
-    structured   11 once         0.93%      5.59%   5/6     0.141s   0.026s
-    structured   11 subset       0.00%      0.00%   6/6     0.139s   0.001s
-    structured   12 once         2.46%     13.15%   4/6     0.382s   0.036s
-    structured   12 subset       0.00%      0.00%   6/6     0.339s   0.001s
-    noisy         8 once         0.00%      0.00%   6/6     0.009s   0.012s
-    noisy         8 subset       0.00%      0.00%   6/6     0.009s   0.000s
-    noisy         9 once         0.60%      3.62%   5/6     0.017s   0.018s
-    noisy         9 subset       0.00%      0.00%   6/6     0.015s   0.000s
-    noisy        10 once        -0.00%      0.00%   6/6     0.049s   0.017s
-    noisy        10 subset       0.00%      0.00%   6/6     0.055s   0.001s
-    noisy        11 once         0.82%      4.17%   4/6     0.139s   0.020s
-    noisy        11 subset       0.00%      0.00%   6/6     0.135s   0.001s
-    noisy        12 once         0.16%      0.93%   5/6     0.349s   0.028s
-    noisy        12 subset       0.00%      0.00%   6/6     0.315s   0.001s
+    random        8 once         0.80%      3.59%   4/6     0.003s   0.004s
+    random        8 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    random        9 once         0.29%      0.76%   3/6     0.008s   0.006s
+    random        9 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    random       10 once         0.55%      1.54%   2/6     0.017s   0.008s
+    random       10 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    random       11 once         3.21%      5.70%   1/6     0.032s   0.009s
+    random       11 subset       0.00%      0.00%   6/6     0.001s   0.000s
+    random       12 once         3.75%      6.23%   0/6     0.054s   0.010s
+    random       12 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    structured    8 once         0.00%      0.00%   6/6     0.003s   0.003s
+    structured    8 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    structured    9 once         0.00%      0.00%   6/6     0.007s   0.003s
+    structured    9 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    structured   10 once         1.70%     10.23%   5/6     0.017s   0.005s
+    structured   10 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    structured   11 once         0.93%      5.59%   5/6     0.037s   0.007s
+    structured   11 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    structured   12 once         2.46%     13.15%   4/6     0.096s   0.009s
+    structured   12 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    noisy         8 once         0.00%      0.00%   6/6     0.002s   0.002s
+    noisy         8 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    noisy         9 once         0.60%      3.62%   5/6     0.007s   0.003s
+    noisy         9 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    noisy        10 once         0.00%      0.00%   6/6     0.016s   0.004s
+    noisy        10 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    noisy        11 once         0.82%      4.17%   4/6     0.025s   0.005s
+    noisy        11 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    noisy        12 once         0.16%      0.93%   5/6     0.070s   0.007s
+    noisy        12 subset       0.00%      0.00%   6/6     0.000s   0.000s
 
 "subset" met the exact optimum on every instance (the relaxed chain already used each
 class at most once, or the repair along its order found the optimum). "once" is harder: it
@@ -79,7 +88,9 @@ def instance(kind, C, seed):
 
 
 def cost(X, ys, mode, stride, exact_classes=None):
-    rows, _ = _pfcs.warp(X, ys, list(range(len(ys))), None, mode, stride, None, exact_classes)
+    # the classic step pattern in both: the relaxation's (an automatic advance is unbounded
+    # in the exact programme, so the two would solve different problems)
+    rows, _ = _pfcs.warp(X, ys, list(range(len(ys))), None, mode, stride, None, exact_classes, max_advance=2)
     return sum(r[4] for r in rows)
 
 

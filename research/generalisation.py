@@ -4,7 +4,7 @@
     python research/generalisation.py strides     [--mode once]
     python research/generalisation.py library     [--max-advance N] [--one] [--why]
     python research/generalisation.py named       [--max-advance N]
-    python research/generalisation.py long        [--seeds 2 3] [--words 8] [--shapes 6 9 16 24]
+    python research/generalisation.py long        [--seeds 2 3] [--words 8] [--shapes 6 9 16 24] [--time]
     python research/generalisation.py chained     [--max-advance N]
 
 handwriting: LASA words of 3 shapes (pfcs.experiments.handwriting.speed_words with
@@ -234,7 +234,11 @@ def _by_class(seg, classes):
     return np.array([classes.index(seg.names[i].split("#")[0]) for i in seg.labels])
 
 
-def long(seeds, n_words, sizes):
+def long(seeds, n_words, sizes, timed=False):
+    """With `timed`, also each word's default call against the paper's COS gaps on the same
+    input (one call each, back to back; run with RAYON_NUM_THREADS=1): the median ratio."""
+    import time
+
     from pfcs.experiments.handwriting import shapes_right, unused_template_words
 
     cost = lambda g: -sum(s.score for s in g.segments)  # noqa: E731
@@ -245,8 +249,14 @@ def long(seeds, n_words, sizes):
         at = {} if exact else {"max_advance": 2}
         for seed in seeds:
             accs, given, alone, cheaper, wrong, less, gaps = [], [], [], 0, 0, [], []
+            ratios = []
             for w, t in unused_template_words(n_words, seed, paths="same", shapes_per_word=n, unused=3):
+                t0 = time.perf_counter()
                 seg = pfcs.segment(w.demo, t)
+                t1 = time.perf_counter()
+                if timed:
+                    pfcs.segment(w.demo, t, metric="cos", mode="gaps")
+                    ratios.append((t1 - t0) / (time.perf_counter() - t1))
                 gaps.append(seg.gap)
                 true = pfcs.segment(w.demo, t, order=list(w.classes), **at)
                 accs.append(shapes_right(w, seg))
@@ -263,7 +273,9 @@ def long(seeds, n_words, sizes):
                   + (f", order='exact' {np.mean(alone):.3f}" if exact else "")
                   + f"; {wrong} words below 0.97, {cheaper} of them with the chain found no dearer "
                     "than the true order's" + (f" (found / true order's cost {min(less):.3f}-{max(less):.3f})" if less else "")
-                  + f"; {sum(g == 0 for g in gaps)} of {len(gaps)} chains optimal (gap 0), the largest gap {max(gaps):.4f}",
+                  + f"; {sum(g == 0 for g in gaps)} of {len(gaps)} chains optimal (gap 0), the largest gap {max(gaps):.4f}"
+                  + (f"; time {np.median(ratios):.1f}x the paper's COS gaps (median, {min(ratios):.1f}-{max(ratios):.1f}x)"
+                     if timed else ""),
                   flush=True)
 
 
@@ -308,12 +320,13 @@ def main():
     p.add_argument("--max-advance", type=lambda v: math.inf if v == "inf" else int(v), default=None,
                    help="library, named, chained: max_advance for pfcs.segment (default: the default's)")
     p.add_argument("--one", action="store_true", help="library: one demonstration per class (every 97th choice)")
+    p.add_argument("--time", action="store_true", help="long: also the default's time against the paper's COS gaps")
     p.add_argument("--why", action="store_true", help="library: the costs behind every cut whose class took samples")
     a = p.parse_args()
     if a.what == "handwriting":
         handwriting(a.seeds, a.words or 40, a.mode, a.breakdown, a.paths)
     elif a.what == "long":
-        long(a.seeds, a.words or 8, a.shapes)
+        long(a.seeds, a.words or 8, a.shapes, a.time)
     elif a.what == "chained":
         chained(a.max_advance)
     elif a.what == "library":

@@ -330,8 +330,8 @@ impl Warper {
 
     /// The cells (template frames times samples, after the stride) of the chain's forward
     /// pass for a demonstration of `dims`: the unit of its time, about a nanosecond each.
-    /// The relaxation (many classes, no order) runs up to `2 x 40` such passes of the
-    /// repeat chain; this counts them all.
+    /// The relaxation (many classes, no order) runs two such passes a round, for 40 rounds
+    /// after its last better chain (`relax::ROUNDS`); this counts 40 rounds.
     pub fn cells(
         &self,
         dims: (usize, usize),

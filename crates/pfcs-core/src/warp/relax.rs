@@ -17,7 +17,8 @@
 //!    best feasible cost, halved when the bound stops rising).
 //!
 //! It stops when the best feasible chain meets the bound (it is then optimal), when the
-//! relaxed chain is feasible with nothing left to move, or after [`ROUNDS`] rounds; with
+//! relaxed chain is feasible with nothing left to move, after [`ROUNDS`] rounds without a
+//! better feasible chain, or after [`MOST_ROUNDS`] in all; with
 //! `Once` a chain still above the bound is then improved by swapping neighbours in its
 //! order (each swap one known-order pass, at most `3 C`). Where
 //! templates match their sub-tasks the unpriced repeat chain is already feasible and
@@ -35,8 +36,16 @@ use ndarray::ArrayView2;
 use super::chain::{Chain, Occurrence, Segments};
 use crate::cancel::Cancel;
 
-/// Most rounds of pricing and repair.
+/// Rounds of pricing and repair [`Search::best`] goes on for without a better feasible
+/// chain: the search ends this long after its last improvement, so a chain still being
+/// improved is not cut off at a fixed count (the rounds that found a better chain came as
+/// late as round 64 of 20 table-setting sub-tasks), and one that stopped improving costs
+/// this many rounds more.
 pub(super) const ROUNDS: usize = 40;
+
+/// Most rounds of [`Search::best`] in all, so a search that keeps finding slightly better
+/// chains still ends (ten times [`ROUNDS`]).
+pub(super) const MOST_ROUNDS: usize = 10 * ROUNDS;
 
 /// The rounds [`Search::certified`] may take before the exact `2^C` programme for `n_classes`
 /// classes: a round costs about two passes over the templates' rows (the priced repeat
@@ -87,7 +96,9 @@ impl Search<'_> {
     /// The best chain found and its [`gap`] to the relaxation's lower bound; `None` if no
     /// chain fits.
     pub(super) fn best(&self) -> Option<(Segments, f64)> {
-        let (mut best, bound, _) = self.rounds(ROUNDS);
+        let Rounds {
+            mut best, bound, ..
+        } = self.rounds(MOST_ROUNDS, ROUNDS);
         if self.occurrence == Occurrence::Once {
             if let Some(found) = best.take() {
                 best = Some(self.swap_search(found, bound));
@@ -105,15 +116,19 @@ impl Search<'_> {
     /// stands in for the `2^(C-1) C` rows of the exact programme; where it is not, the
     /// caller runs that.
     pub(super) fn certified(&self, max_rounds: usize) -> Option<Segments> {
-        match self.rounds(max_rounds) {
-            (Some((_, segs)), _, true) => Some(segs),
+        match self.rounds(max_rounds, max_rounds) {
+            Rounds {
+                best: Some((_, segs)),
+                optimal: true,
+                ..
+            } => Some(segs),
             _ => None,
         }
     }
 
-    /// Up to `max_rounds` rounds of pricing and repair: the best feasible chain (its cost
-    /// and segments), the best lower bound, and whether the chain meets it (optimal).
-    fn rounds(&self, max_rounds: usize) -> (Option<(f64, Segments)>, f64, bool) {
+    /// Up to `max_rounds` rounds of pricing and repair, ending after `patience` rounds in a
+    /// row without a better feasible chain.
+    fn rounds(&self, max_rounds: usize, patience: usize) -> Rounds {
         let Search {
             occurrence,
             x,
@@ -128,10 +143,21 @@ impl Search<'_> {
         let mut best: Option<(f64, Segments)> = None;
         let mut repaired = std::collections::HashSet::new();
         let (mut bound, mut theta, mut stall) = (f64::NEG_INFINITY, 1.0, 0);
+        let (mut since_better, mut run, mut last_better) = (0, 0, 0);
         for _ in 0..max_rounds {
-            if cancel.is_cancelled() {
-                return (None, bound, false);
+            if since_better >= patience {
+                break;
             }
+            if cancel.is_cancelled() {
+                return Rounds {
+                    best: None,
+                    bound,
+                    optimal: false,
+                    run,
+                    last_better,
+                };
+            }
+            run += 1;
             let Some(relaxed) = Chain::priced(ys, classes, &price)
                 .polling(cancel)
                 .advancing_each(advance)
@@ -173,15 +199,23 @@ impl Search<'_> {
                     None
                 }
             };
+            since_better += 1;
             if let Some(c) = candidate {
                 let u = chain_cost(&c);
                 if best.as_ref().is_none_or(|(b, _)| u < *b) {
-                    best = Some((u, c));
+                    (best, since_better, last_better) = (Some((u, c)), 0, run);
                 }
             }
             let upper = best.as_ref().map_or(f64::INFINITY, |(b, _)| *b);
             if upper - bound <= 1e-9 * upper.abs() {
-                return (best, bound, true); // the feasible chain meets the lower bound: optimal
+                // the feasible chain meets the lower bound: optimal
+                return Rounds {
+                    best,
+                    bound,
+                    optimal: true,
+                    run,
+                    last_better,
+                };
             }
             // Subgradient n_c - 1, projected onto p_c >= 0 for Subset.
             let grad: Vec<f64> = count
@@ -218,7 +252,13 @@ impl Search<'_> {
                 }
             }
         }
-        (best, bound, false)
+        Rounds {
+            best,
+            bound,
+            optimal: false,
+            run,
+            last_better,
+        }
     }
 
     /// A local search on the best `Once` chain's order (its cost and segments) while it
@@ -308,6 +348,19 @@ impl Search<'_> {
         });
         keys.into_iter().map(|k| k.2).collect()
     }
+}
+
+/// What [`Search::rounds`] found: the best feasible chain (its cost and segments), the best
+/// lower bound, whether the chain meets it, the rounds run and the last (counted from 1)
+/// that found a better chain (0 for none; these two for the tests of the stopping rule).
+struct Rounds {
+    best: Option<(f64, Segments)>,
+    bound: f64,
+    optimal: bool,
+    #[cfg_attr(not(test), allow(dead_code))]
+    run: usize,
+    #[cfg_attr(not(test), allow(dead_code))]
+    last_better: usize,
 }
 
 fn chain_cost(segs: &Segments) -> f64 {
@@ -407,5 +460,53 @@ mod tests {
         // where the programme does not fit: its whole work, four times the quarter
         let instead: Vec<usize> = (1..=13).map(rounds_instead_of_exact).collect();
         assert_eq!(instead, vec![0, 1, 2, 4, 8, 16, 32, 40, 40, 40, 40, 40, 40]);
+    }
+
+    /// `c` random-walk pieces performed in order, each with noise of 0.8 its step, and
+    /// their clean versions plus three walks that occur nowhere as the templates: a case
+    /// the relaxation does not close at once.
+    fn noisy_library(seed: u64, c: usize) -> (Array2<f64>, Vec<Array2<f64>>) {
+        let pieces: Vec<Array2<f64>> = (0..c)
+            .map(|j| walk(100 * seed + j as u64, 12 + (j % 4) * 3, 2))
+            .collect();
+        let noisy: Vec<Array2<f64>> = pieces
+            .iter()
+            .enumerate()
+            .map(|(j, p)| p + &(walk(7000 + 31 * seed + j as u64, p.nrows(), 2) * 0.8))
+            .collect();
+        let views: Vec<_> = noisy.iter().map(|p| p.view()).collect();
+        let demo = ndarray::concatenate(ndarray::Axis(0), &views).unwrap();
+        let mut ys = pieces;
+        ys.extend((0..3).map(|u| walk(9000 + 13 * seed + u, 14, 2)));
+        (demo, ys)
+    }
+
+    #[test]
+    fn the_search_goes_on_while_it_finds_better_chains() {
+        let cancel = Cancel::never();
+        let (mut later, mut open) = (0, 0);
+        for seed in 0..30u64 {
+            let (demo, ys) = noisy_library(seed, 10 + (seed % 5) as usize);
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let classes: Vec<usize> = (0..views.len()).collect();
+            let each = vec![2; views.len()];
+            for occ in [Occurrence::Once, Occurrence::Subset] {
+                let s = search(occ, &demo, &views, &classes, &cancel, &each);
+                let full = s.rounds(MOST_ROUNDS, ROUNDS);
+                let fixed = s.rounds(ROUNDS, ROUNDS);
+                let cost = |r: &Rounds| r.best.as_ref().unwrap().0;
+                // the same rounds first, so never worse than a fixed budget
+                assert!(cost(&full) <= cost(&fixed), "{occ:?} seed {seed}");
+                // it ends `ROUNDS` after its last better chain (or earlier: optimal, no step)
+                assert!(full.run <= (full.last_better + ROUNDS).min(MOST_ROUNDS));
+                if !full.optimal {
+                    open += 1;
+                    assert_eq!(full.run, full.last_better + ROUNDS, "{occ:?} seed {seed}");
+                }
+                later += (cost(&full) < cost(&fixed)) as usize;
+            }
+        }
+        // some searches find their best chain after round ROUNDS, and some stay open
+        assert!(later > 0 && open > later, "{later} later, {open} open");
     }
 }
