@@ -143,3 +143,11 @@ def evaluate_cols(cols, mode="gaps", assign=None):
             Z = gaps(Q, L) if mode == "gaps" else fill(Q)
         accs[ch] = overall(Z)
     return accs
+
+
+def quat_to_rot(q):
+    """(n, 4) quaternion (x, y, z, w) -> (n, 9) rotation matrix: sign-free (q and -q agree)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    return np.stack([1-2*(y*y+z*z), 2*(x*y-z*w), 2*(x*z+y*w), 2*(x*y+z*w), 1-2*(x*x+z*z),
+                     2*(y*z-x*w), 2*(x*z-y*w), 2*(y*z+x*w), 1-2*(x*x+y*y)], 1)

@@ -124,12 +124,11 @@ def signals(pname: str, channels: str = "position"):
         if channels == "position":
             return C.DATA.subtasks.get(name, C.DATA.full_tasks.get(name))
         import pfcs.io as io
-        from study_dtw import quat_to_rot
         ld = lambda ch: (np.diff(io.load_fetch_h5(C.H5.format(name), "position"), axis=0, prepend=np.nan)
                          if ch == "velocity" else io.load_fetch_h5(C.H5.format(name), ch))
         parts = [ld(ch) for ch in channels.split(",")]
         parts = [np.where(np.isnan(a), 0.0, a) for a in parts]
-        parts = [quat_to_rot(a) if ch == "orientation" else a for a, ch in zip(parts, channels.split(","))]
+        parts = [C.quat_to_rot(a) if ch == "orientation" else a for a, ch in zip(parts, channels.split(","))]
         return np.hstack(parts)
     X = prep(pname, "X" + channels, load(C.TASK))
     Ys = {(c, i): prep(pname, f"{d}{channels}", load(d)) for c in C.CLASSES for i, d in enumerate(C.DEMOS[c])}

@@ -15,14 +15,6 @@ import pfcs.io as io
 DIMS = dict(velocity=3, position=3, orientation=9, joint_positions=7, gripper=1)
 
 
-def quat_to_rot(q):
-    """(n, 4) quaternion (x, y, z, w) -> (n, 9) rotation matrix: sign-free (q and -q agree)."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    x, y, z, w = q.T
-    return np.stack([1-2*(y*y+z*z), 2*(x*y-z*w), 2*(x*z+y*w), 2*(x*y+z*w), 1-2*(x*x+z*z),
-                     2*(y*z-x*w), 2*(x*z-y*w), 2*(y*z+x*w), 1-2*(x*x+y*y)], 1)
-
-
 def quantile(X, Ys, o, n):
     """Replace each column by its empirical CDF over the pooled template samples:
     invariant to any increasing transform of the channel (units, offset, scale)."""
