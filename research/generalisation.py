@@ -206,32 +206,24 @@ def _why(task, cut, demo, truth, subs, classes, kw, seg):
 
 def named(max_advance=None):
     from pfcs import evaluate, io
-    from pfcs.experiments import gripper_labels
+    from pfcs.experiments import gripper_labels, library
 
     data = io.load_table_setting()
     truths = gripper_labels.all_truth(data)
-    chans = ("position", "gripper_log")
-    stems = {c: sorted(data.subtasks_of(c)) for c in data.classes}
     kw = {} if max_advance is None else {"max_advance": max_advance}
     for k in range(1, 5):
-        lib = {f"{c}#{i}": data.channels(stems[c][i], chans) for c in data.classes for i in range(k)}
+        lib = library.named(data, k)
         for extra in ({}, {"order": "exact"}) if len(lib) <= 12 else ({},):
             accs, gaps = [], []
             for task in sorted(truths):
-                demo, truth = data.channels(task, chans), truths[task].labels(data.classes)
+                demo, truth = data.channels(task, library.CHANNELS), truths[task].labels(data.classes)
                 seg = pfcs.segment(demo, lib, **kw, **extra)
-                accs.append(100 * evaluate.accuracy(_by_class(seg, data.classes), truth, data.classes).overall)
+                accs.append(100 * evaluate.accuracy(library.by_class(seg, data.classes), truth, data.classes).overall)
                 gaps.append(seg.gap)
             how = "order='exact'" if extra else "default"
             print(f"{len(lib)} sub-tasks (the first {k} demonstrations of each class), {how}: "
                   + " / ".join(f"{a:.1f}" for a in accs) + f", mean {np.mean(accs):.1f}; gaps "
                   + " / ".join(f"{g:.4f}" for g in gaps), flush=True)
-
-
-def _by_class(seg, classes):
-    """Per sample the class index of the sub-task ``seg`` labels it with (sub-tasks named
-    "CLASS#i", as `named` and `chained` build them)."""
-    return np.array([classes.index(seg.names[i].split("#")[0]) for i in seg.labels])
 
 
 def long(seeds, n_words, sizes, timed=False):
@@ -281,25 +273,17 @@ def long(seeds, n_words, sizes, timed=False):
 
 def chained(max_advance=None):
     from pfcs import evaluate, io
-    from pfcs.experiments import gripper_labels
+    from pfcs.experiments import gripper_labels, library
 
     data = io.load_table_setting()
-    truths = gripper_labels.all_truth(data)
-    chans = ("position", "gripper_log")
-    stems = {c: sorted(data.subtasks_of(c)) for c in data.classes}
-    tasks = sorted(truths)
-    lib = {f"{c}#{i}": data.channels(stems[c][i], chans) for c in data.classes for i in range(4)}
+    tasks = sorted(gripper_labels.all_truth(data))
+    lib = library.named(data)
     kw = {} if max_advance is None else {"max_advance": max_advance}
     accs = []
-    for perm in ([0, 1, 2, 3], [3, 2, 1, 0], [1, 3, 0, 2]):
-        parts = [data.channels(tasks[i], chans) for i in perm]
-        pos = [parts[0]["position"]]
-        for q in parts[1:]:
-            pos.append(q["position"] - q["position"][0] + pos[-1][-1])
-        demo = {"position": np.concatenate(pos), "gripper_log": np.concatenate([q["gripper_log"] for q in parts])}
-        truth = np.concatenate([truths[tasks[i]].labels(data.classes) for i in perm])
+    for perm in library.ORDERS:
+        demo, truth = library.chained(data, perm)
         seg = pfcs.segment(demo, lib, **kw)
-        accs.append(100 * evaluate.accuracy(_by_class(seg, data.classes), truth, data.classes).overall)
+        accs.append(100 * evaluate.accuracy(library.by_class(seg, data.classes), truth, data.classes).overall)
         print(f"recordings {' '.join(tasks[i][-3:] for i in perm)} ({len(truth)} samples): {accs[-1]:.1f}, "
               f"{len(seg.segments)} segments, gap {seg.gap:.4f}", flush=True)
     print(f"mean {np.mean(accs):.1f}")

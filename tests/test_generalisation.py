@@ -46,6 +46,27 @@ def test_a_template_of_another_path_is_what_the_handwriting_test_loses():
 
 
 @pytest.mark.requires_shared
+def test_a_task_of_twenty_recorded_sub_tasks_from_a_library_of_twenty(shared_dir):
+    """The four recordings played one after another, the library every demonstration under
+    its own name (20 sub-tasks, each once: the relaxation searches the chain). With a fixed
+    40 rounds the second order's search stopped at 80.3% with a gap of 0.079; going on while
+    it finds better chains gives 97.5 / 98.1 / 98.0 (research/generalisation.py chained)."""
+    from pfcs import evaluate, io
+    from pfcs.experiments import library
+
+    data = io.load_table_setting(shared_dir / "data" / "table-setting")
+    lib = library.named(data)
+    assert len(lib) == 20
+    for order in library.ORDERS:
+        demo, truth = library.chained(data, order)
+        seg = pfcs.segment(demo, lib)
+        acc = evaluate.accuracy(library.by_class(seg, data.classes), truth, data.classes).overall
+        assert acc > 0.97, (order, acc)
+        assert 0 <= seg.gap < 0.02, (order, seg.gap)
+        assert sorted(s.name for s in seg.segments) == sorted(lib)  # each sub-task once
+
+
+@pytest.mark.requires_shared
 def test_the_order_does_not_flip_with_the_stride(shared_dir):
     from pfcs import evaluate, io
 
