@@ -41,6 +41,7 @@ def test_result_shapes_and_types():
             assert s.name is None and np.isnan(s.score)
     d = seg.to_dict()
     assert d["segments"][0]["start"] == 0 and d["names"] == ["a", "b", "c"]
+    assert seg.unused == () and d["unused"] == []  # every sub-task takes samples
     assert "Segmentation(T=300" in repr(seg)
 
 

@@ -184,6 +184,24 @@ def test_segment_defaults_to_warp_and_takes_several_demonstrations_per_name(tmp_
     assert "once, repeat" in capsys.readouterr().err
 
 
+def test_segment_names_the_sub_tasks_a_library_holds_and_the_demonstration_does_not(tmp_path, capsys):
+    t = np.linspace(0, 1, 60)
+    right, up, down = np.c_[t, 0 * t], np.c_[1 + 0 * t, t], np.c_[0 * t, 1 - t]
+    np.savetxt(tmp_path / "demo.txt", np.r_[right, up])
+    for name, y in (("right", right), ("up", up), ("down", down)):
+        np.savetxt(tmp_path / f"{name}.txt", y)
+    out = tmp_path / "r.json"
+    argv = ["segment", str(tmp_path / "demo.txt")] + [
+        a for n in ("right", "down", "up") for a in ("-s", f"{n}={tmp_path / (n + '.txt')}")]
+    assert cli.main(argv + ["--out", str(out)]) == 0
+    assert "not performed (no samples): down" in capsys.readouterr().out
+    result = json.loads(out.read_text())
+    assert result["unused"] == ["down"] and [s["name"] for s in result["segments"]] == ["right", "up"]
+    # every sub-task performed: no such line
+    assert cli.main(argv[:2] + argv[2:4] + argv[6:]) == 0
+    assert "not performed" not in capsys.readouterr().out
+
+
 @pytest.mark.requires_shared
 def test_segment_fetch_h5_defaults_to_position_and_gripper_log(shared_dir, tmp_path, capsys):
     pytest.importorskip("h5py")

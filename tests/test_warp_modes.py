@@ -286,6 +286,8 @@ def test_24_subtasks_with_3_unused_templates_unknown_and_known_order():
     t_free = time.perf_counter() - t0
     assert np.mean(free.labels == truth) >= 0.98
     assert [s.name for s in free.segments] == order  # the unused three take no samples
+    assert free.unused == tuple(n for n in library if n not in order)
+    assert free.to_dict()["unused"] == list(free.unused)
     known = pfcs.segment(X, library, metric="warp", mode="subset", order=order)
     assert np.mean(known.labels == truth) >= 0.98
     # "once" with only the 24 used sub-tasks, order unknown (the relaxation) and known.

@@ -219,6 +219,8 @@ def cmd_segment(args: argparse.Namespace) -> int:
                   **{k: v for k, v in warp_options.items() if v is not None})
     print(f"{args.demo}: {len(demo)} samples x {demo.shape[1]} dims, metric {seg.metric}, mode {seg.mode}, smoothing {smooth.spec}")
     print(_segments_table(seg))
+    if seg.unused:
+        print(f"not performed (no samples): {', '.join(seg.unused)}")
     note = _gap_note(seg)
     if note:
         print(note)

@@ -85,6 +85,10 @@ class Segmentation:
         bound) / cost`` for the relaxation's best lower bound (1 where it has none). It
         says whether the search found the optimum, not whether the optimum is the right
         segmentation. ``nan`` for the paper's metrics.
+    unused : tuple of str
+        The sub-tasks that label no sample, in the order of ``names``: a library's sub-tasks
+        that the demonstration does not perform (``mode="subset"`` leaves them out; the
+        paper's ``gaps`` may too). Empty where every sub-task takes samples.
     """
 
     labels: np.ndarray
@@ -107,6 +111,11 @@ class Segmentation:
             )
         return _pfcs.score_matrix(list(self.curves), len(self.labels))
 
+    @property
+    def unused(self) -> tuple[str, ...]:
+        used = set(np.unique(self.labels[self.labels >= 0]).tolist())
+        return tuple(n for i, n in enumerate(self.names) if i not in used)
+
     def __repr__(self) -> str:
         runs = ", ".join(
             f"{s.name if s.name is not None else '-'}[{s.start}:{s.stop}]" for s in self.segments[:8]
@@ -118,12 +127,14 @@ class Segmentation:
         )
 
     def to_dict(self) -> dict:
-        """A JSON-ready summary: the choices, the names and the segments."""
+        """A JSON-ready summary: the choices, the names, the gap, the unused sub-tasks and the
+        segments."""
         return {
             "metric": self.metric,
             "mode": self.mode,
             "names": list(self.names),
             "gap": None if math.isnan(self.gap) else self.gap,
+            "unused": list(self.unused),
             "segments": [
                 {
                     **s._asdict(),
