@@ -111,10 +111,10 @@ class Segmentation:
             )
         return _pfcs.score_matrix(list(self.curves), len(self.labels))
 
-    @property
+    @functools.cached_property
     def unused(self) -> tuple[str, ...]:
-        used = set(np.unique(self.labels[self.labels >= 0]).tolist())
-        return tuple(n for i, n in enumerate(self.names) if i not in used)
+        counts = np.bincount(self.labels[self.labels >= 0], minlength=len(self.names))
+        return tuple(n for n, k in zip(self.names, counts) if k == 0)
 
     def __repr__(self) -> str:
         runs = ", ".join(
