@@ -1,0 +1,186 @@
+"""A step pattern that compares displacements (2026-12-24, fourth session; a lead, not in the
+core): on changes (velocities), a step that holds one template frame for several blocks, or
+skips frames in one block, compares the *sum* of the blocks' changes with the sum of the
+frames' changes, so a performance slower or faster than its template costs nothing for its
+speed. The core's pattern compares each block with the frame it lands on, so a performance
+twice as slow as its template pays for changes half their size at every block.
+
+Steps (blocks, frames): stay (1, 0), advance (1, 1), skip (1, 2), and held for 2, 3 or 4
+blocks (2, 1), (3, 1), (4, 1); each pays the squared distance of the summed changes. The
+chain in a *given order* is solved exactly by a programme over (block, frame), numba; there
+is no search over orders here, so what is measured is whether the objective prefers the
+true order:
+
+    python research/summed_steps.py synthetic [--seeds 0 1 2 3 4 5]   # research/many_variations.py --lo 0.7 --hi 2
+    python research/summed_steps.py long      [--seeds 2 3] [--shapes 24]
+    python research/summed_steps.py small     [--seeds 21 22] [--paths same any]
+
+synthetic / long: for each task or word where the default's chain is not the true order,
+the cost of the true order over the cost of the default's order, under the core's pattern
+(reimplemented here: the classic steps, one term a block) and under the summed one. small:
+three-shape handwriting words with an unused template, every ordered subset of the four
+templates costed: how often the least is the true order. The features are the first
+differences of the positions at the automatic stride (what the default compares for these
+inputs, up to one scale). Figures: docs/beyond.md, "What is still open".
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+import sys
+
+import numba
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+import many_variations  # noqa: E402
+
+import pfcs  # noqa: E402
+
+FRAMES_PER_TEMPLATE = 64  # pfcs_core::FRAMES_PER_TEMPLATE: the automatic stride
+CLASSIC = ((1, 0), (1, 1), (1, 2))
+SUMMED = ((1, 0), (1, 1), (1, 2), (2, 1), (3, 1), (4, 1))
+
+
+def blocks(x, s):
+    """Block means of `s` rows, the last block shorter (as the core's ``block_mean``)."""
+    n = -(-len(x) // s)
+    cnt = np.full(n, float(s))
+    cnt[-1] = len(x) - (n - 1) * s
+    return np.add.reduceat(x, np.arange(0, len(x), s), axis=0) / cnt[:, None]
+
+
+@numba.njit(cache=True)
+def ordered_cost(X, Y, offs, lens, steps_r, steps_q, summed):
+    """The least cost of the chain of the templates (frames `Y`, template p at `offs[p]`,
+    `lens[p]` frames) in this order over the blocks `X`, each entered at its first frame and
+    left from its last. A step of r blocks and q frames into frame f pays, `summed`, the
+    squared distance of the r blocks' summed changes to the q frames' (q = 0: the frame's
+    own, r times), else that of the last block to frame f (the core's pattern)."""
+    n, d = X.shape
+    F = Y.shape[0]
+    INF = 1e300
+    D = np.full((n + 1, F), INF)
+    CX = np.zeros((n + 1, d))
+    CY = np.zeros((F + 1, d))
+    for b in range(n):
+        CX[b + 1] = CX[b] + X[b]
+    for f in range(F):
+        CY[f + 1] = CY[f] + Y[f]
+    T = len(offs)
+    end = np.full((n + 1, T + 1), INF)  # end[b, p]: the first p templates done, blocks < b
+    end[0, 0] = 0.0
+    for b in range(1, n + 1):
+        for p in range(T):
+            o, m = offs[p], lens[p]
+            for j in range(m):
+                f = o + j
+                best = INF
+                for k in range(len(steps_r)):
+                    r, q = steps_r[k], steps_q[k]
+                    a = b - r
+                    if a < 0:
+                        continue
+                    acc = 0.0
+                    for c in range(d):
+                        if summed:
+                            want = (CY[f + 1, c] - CY[f + 1 - q, c]) if q > 0 else r * Y[f, c]
+                            dx = (CX[b, c] - CX[a, c]) - want
+                        else:
+                            dx = X[b - 1, c] - Y[f, c]
+                        acc += dx * dx
+                    if q == 0:
+                        prev = D[a, f]
+                    elif j - q >= 0:
+                        prev = D[a, f - q]
+                    elif j - q == -1:
+                        prev = end[a, p]  # entering: the previous template ended before block a
+                    else:
+                        continue
+                    if prev + acc < best:
+                        best = prev + acc
+                D[b, f] = best
+            if D[b, o + m - 1] < end[b, p + 1]:
+                end[b, p + 1] = D[b, o + m - 1]
+    return end[n, T]
+
+
+def chain_cost(X, library, names, s, steps, summed):
+    ys = [blocks(np.diff(library[k], axis=0, prepend=library[k][:1]), s) for k in names]
+    lens = np.array([len(y) for y in ys])
+    offs = np.r_[0, np.cumsum(lens)[:-1]]
+    r = np.array([a for a, _ in steps])
+    q = np.array([b for _, b in steps])
+    return ordered_cost(X, np.concatenate(ys), offs, lens, r, q, summed)
+
+
+def features(demo, library):
+    s = max(1, min(len(y) for y in library.values()) // FRAMES_PER_TEMPLATE)
+    return blocks(np.diff(demo, axis=0, prepend=demo[:1]), s), s
+
+
+def compare(name, demo, library, true, found):
+    """Prints the true order's cost over the found order's under both patterns; returns
+    whether the true order is the cheaper under each."""
+    X, s = features(demo, library)
+    out, cheaper = [name], []
+    for label, steps, summed in (("core's pattern", CLASSIC, False), ("summed", SUMMED, True)):
+        ratio = chain_cost(X, library, true, s, steps, summed) / chain_cost(X, library, found, s, steps, summed)
+        cheaper.append(ratio < 1)
+        out.append(f"{label}: true / found {ratio:.3f}")
+    print("; ".join(out), flush=True)
+    return cheaper
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", choices=["synthetic", "long", "small"])
+    ap.add_argument("--seeds", type=int, nargs="+", default=None)
+    ap.add_argument("--shapes", type=int, default=24)
+    ap.add_argument("--paths", nargs="+", default=["same", "any"])
+    a = ap.parse_args()
+    tally = np.zeros(2, int)
+    n = 0
+    if a.what == "synthetic":
+        for seed in a.seeds or [0, 1, 2, 3, 4, 5]:
+            X, lib, order, truth = many_variations.task(seed, var=0.1, speed=(0.7, 2.0))
+            seg = pfcs.segment(X, lib)
+            found = [g.name for g in seg.segments]
+            if found != order:
+                n += 1
+                tally += compare(f"seed {seed}: default {np.mean(seg.labels == truth):.4f}", X, lib, order, found)
+    elif a.what == "long":
+        from pfcs.experiments.handwriting import shapes_right, unused_template_words
+
+        for seed in a.seeds or [2, 3]:
+            for k, (w, t) in enumerate(unused_template_words(8, seed, paths="same", shapes_per_word=a.shapes, unused=3)):
+                seg = pfcs.segment(w.demo, t)
+                found = [g.name for g in seg.segments]
+                if found != list(w.classes):
+                    n += 1
+                    tally += compare(f"seed {seed} word {k}: default {shapes_right(w, seg):.3f}", w.demo, t,
+                                     list(w.classes), found)
+    else:
+        from pfcs.experiments.handwriting import unused_template_words
+
+        for paths in a.paths:
+            hits, n = np.zeros(2, int), 0
+            for seed in a.seeds or [21, 22]:
+                for w, t in unused_template_words(40, seed, paths=paths):
+                    X, s = features(w.demo, t)
+                    orders = [list(p) for k in range(1, len(t) + 1) for p in itertools.permutations(t, k)]
+                    n += 1
+                    for i, (steps, summed) in enumerate(((CLASSIC, False), (SUMMED, True))):
+                        costs = [chain_cost(X, t, o, s, steps, summed) for o in orders]
+                        hits[i] += orders[int(np.argmin(costs))] == list(w.classes)
+            print(f"paths {paths}, {n} words: the least-cost ordered subset is the true order in {hits[0]} "
+                  f"(the core's pattern) and {hits[1]} (summed)", flush=True)
+        return
+    print(f"{n} chains not the true order; the true order the cheaper in {tally[0]} (the core's pattern) "
+          f"and {tally[1]} (summed)")
+
+
+if __name__ == "__main__":
+    main()
