@@ -14,12 +14,16 @@ true order:
     python research/summed_steps.py synthetic [--seeds 0 1 2 3 4 5]   # research/many_variations.py --lo 0.7 --hi 2
     python research/summed_steps.py long      [--seeds 2 3] [--shapes 24]
     python research/summed_steps.py small     [--seeds 21 22] [--paths same any]
+    python research/summed_steps.py optimum   [--seeds 2 3] [--shapes 6]
 
 synthetic / long: for each task or word where the default's chain is not the true order,
 the cost of the true order over the cost of the default's order, under the core's pattern
 (reimplemented here: the classic steps, one term a block) and under the summed one. small:
 three-shape handwriting words with an unused template, every ordered subset of the four
-templates costed: how often the least is the true order. The features are the first
+templates costed: how often the least is the true order. optimum: words of --shapes shapes
+plus 3 unused templates (1 for 3 shapes), the exact optimum over every chain with each
+template at most once (the `2^T` programme, so up to about 12 templates): how often the true
+order's cost is that optimum. The features are the first
 differences of the positions at the automatic stride (what the default compares for these
 inputs, up to one scale). Figures: docs/beyond.md, "What is still open".
 """
@@ -107,6 +111,67 @@ def ordered_cost(X, Y, offs, lens, steps_r, steps_q, summed):
     return end[n, T]
 
 
+@numba.njit(cache=True)
+def subset_opt(X, Y, offs, lens, steps_r, steps_q, summed):
+    """The least cost of any chain of the templates, each at most once in any order (the
+    default's premise): the exact `2^T` programme over (block, templates used, frame)."""
+    n, d = X.shape
+    T = len(offs)
+    M = 1 << T
+    F = Y.shape[0]
+    INF = 1e300
+    R = 5  # a ring of the last blocks: steps go back at most 4
+    D = np.full((R, M, F), INF)
+    end = np.full((n + 1, M), INF)
+    end[0, 0] = 0.0
+    CX = np.zeros((n + 1, d)); CY = np.zeros((F + 1, d))
+    for b in range(n):
+        CX[b + 1] = CX[b] + X[b]
+    for f in range(F):
+        CY[f + 1] = CY[f] + Y[f]
+    for b in range(1, n + 1):
+        cur = b % R
+        D[cur, :, :] = INF
+        for mask in range(1, M):
+            for p in range(T):
+                if not (mask >> p) & 1:
+                    continue
+                o, m = offs[p], lens[p]
+                before = mask ^ (1 << p)
+                for j in range(m):
+                    f = o + j
+                    best = INF
+                    for k in range(len(steps_r)):
+                        r, q = steps_r[k], steps_q[k]
+                        a = b - r
+                        if a < 0:
+                            continue
+                        if q == 0:
+                            prev = D[a % R, mask, f] if a > 0 else INF
+                        elif j - q >= 0:
+                            prev = D[a % R, mask, f - q] if a > 0 else INF
+                        elif j - q == -1:
+                            prev = end[a, before]
+                        else:
+                            continue
+                        if prev >= INF:
+                            continue
+                        acc = 0.0
+                        for c in range(d):
+                            if summed:
+                                want = (CY[f + 1, c] - CY[f + 1 - q, c]) if q > 0 else r * Y[f, c]
+                                dx = (CX[b, c] - CX[a, c]) - want
+                            else:
+                                dx = X[b - 1, c] - Y[f, c]
+                            acc += dx * dx
+                        if prev + acc < best:
+                            best = prev + acc
+                    D[cur, mask, f] = best
+                e = D[cur, mask, o + m - 1]
+                if e < end[b, mask]:
+                    end[b, mask] = e
+    return end[n, 1:].min()
+
 def chain_cost(X, library, names, s, steps, summed):
     ys = [blocks(np.diff(library[k], axis=0, prepend=library[k][:1]), s) for k in names]
     lens = np.array([len(y) for y in ys])
@@ -136,7 +201,7 @@ def compare(name, demo, library, true, found):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["synthetic", "long", "small"])
+    ap.add_argument("what", choices=["synthetic", "long", "small", "optimum"])
     ap.add_argument("--seeds", type=int, nargs="+", default=None)
     ap.add_argument("--shapes", type=int, default=24)
     ap.add_argument("--paths", nargs="+", default=["same", "any"])
@@ -162,6 +227,25 @@ def main():
                     n += 1
                     tally += compare(f"seed {seed} word {k}: default {shapes_right(w, seg):.3f}", w.demo, t,
                                      list(w.classes), found)
+    elif a.what == "optimum":
+        from pfcs.experiments.handwriting import unused_template_words
+
+        hits = np.zeros(2, int)
+        for seed in a.seeds or [2, 3]:
+            for w, t in unused_template_words(8 if a.shapes > 3 else 40, seed, paths="same",
+                                              shapes_per_word=a.shapes, unused=3 if a.shapes > 3 else 1):
+                X, s = features(w.demo, t)
+                ys = [blocks(np.diff(t[k], axis=0, prepend=t[k][:1]), s) for k in t]
+                lens = np.array([len(y) for y in ys])
+                offs = np.r_[0, np.cumsum(lens)[:-1]]
+                n += 1
+                for i, (steps, summed) in enumerate(((CLASSIC, False), (SUMMED, True))):
+                    r, q = np.array([v for v, _ in steps]), np.array([v for _, v in steps])
+                    opt = subset_opt(X, np.concatenate(ys), offs, lens, r, q, summed)
+                    hits[i] += chain_cost(X, t, list(w.classes), s, steps, summed) <= opt * (1 + 1e-9)
+            print(f"{a.shapes} shapes, through seed {seed}: {n} words, the true order the optimum in {hits[0]} "
+                  f"(the core's pattern) and {hits[1]} (summed)", flush=True)
+        return
     else:
         from pfcs.experiments.handwriting import unused_template_words
 
