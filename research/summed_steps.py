@@ -15,6 +15,7 @@ true order:
     python research/summed_steps.py long      [--seeds 2 3] [--shapes 24]
     python research/summed_steps.py small     [--seeds 21 22] [--paths same any]
     python research/summed_steps.py optimum   [--seeds 2 3] [--shapes 6]
+    python research/summed_steps.py table     [--choices 32]
 
 synthetic / long: for each task or word where the default's chain is not the true order,
 the cost of the true order over the cost of the default's order, under the core's pattern
@@ -23,7 +24,9 @@ three-shape handwriting words with an unused template, every ordered subset of t
 templates costed: how often the least is the true order. optimum: words of --shapes shapes
 plus 3 unused templates (1 for 3 shapes), the exact optimum over every chain with each
 template at most once (the `2^T` programme, so up to about 12 templates): how often the true
-order's cost is that optimum. The features are the first
+order's cost is that optimum. table: the four table-setting recordings, seeded choices of
+one demonstration per class, the default's features (the position's changes summed, its
+distance held and the gripper per block), the same question. The features are the first
 differences of the positions at the automatic stride (what the default compares for these
 inputs, up to one scale). Figures: docs/beyond.md, "What is still open".
 """
@@ -112,9 +115,11 @@ def ordered_cost(X, Y, offs, lens, steps_r, steps_q, summed):
 
 
 @numba.njit(cache=True)
-def subset_opt(X, Y, offs, lens, steps_r, steps_q, summed):
+def subset_optimum(X, Y, offs, lens, steps_r, steps_q, summed_col, order_only, order):
     """The least cost of any chain of the templates, each at most once in any order (the
-    default's premise): the exact `2^T` programme over (block, templates used, frame)."""
+    default's premise; with `order_only` only the chain in `order`, template indices): the
+    exact `2^T` programme over (block, templates used, frame). Columns with `summed_col`
+    pay the summed changes of a step; the others each block's distance to the frame."""
     n, d = X.shape
     T = len(offs)
     M = 1 << T
@@ -129,12 +134,22 @@ def subset_opt(X, Y, offs, lens, steps_r, steps_q, summed):
         CX[b + 1] = CX[b] + X[b]
     for f in range(F):
         CY[f + 1] = CY[f] + Y[f]
+    # with order_only, template p may run only with the templates before it in `order` done
+    allowed = np.zeros((M, T), np.bool_)
+    if order_only:
+        pre = 0
+        for i in range(len(order)):
+            p = order[i]
+            allowed[pre | (1 << p), p] = True
+            pre |= 1 << p
     for b in range(1, n + 1):
         cur = b % R
         D[cur, :, :] = INF
         for mask in range(1, M):
             for p in range(T):
                 if not (mask >> p) & 1:
+                    continue
+                if order_only and not allowed[mask, p]:
                     continue
                 o, m = offs[p], lens[p]
                 before = mask ^ (1 << p)
@@ -158,12 +173,14 @@ def subset_opt(X, Y, offs, lens, steps_r, steps_q, summed):
                             continue
                         acc = 0.0
                         for c in range(d):
-                            if summed:
+                            if summed_col[c]:
                                 want = (CY[f + 1, c] - CY[f + 1 - q, c]) if q > 0 else r * Y[f, c]
                                 dx = (CX[b, c] - CX[a, c]) - want
+                                acc += dx * dx
                             else:
-                                dx = X[b - 1, c] - Y[f, c]
-                            acc += dx * dx
+                                for bb in range(a, b):
+                                    dx = X[bb, c] - Y[f, c]
+                                    acc += dx * dx
                         if prev + acc < best:
                             best = prev + acc
                     D[cur, mask, f] = best
@@ -171,6 +188,17 @@ def subset_opt(X, Y, offs, lens, steps_r, steps_q, summed):
                 if e < end[b, mask]:
                     end[b, mask] = e
     return end[n, 1:].min()
+
+def true_is_optimal(X, ys, steps, cols, true):
+    """Whether the chain of the templates `ys` (frames) in the order `true` (indices) costs
+    the optimum of every chain with each at most once."""
+    lens = np.array([len(y) for y in ys])
+    offs = np.r_[0, np.cumsum(lens)[:-1]]
+    Y, order = np.concatenate(ys), np.array(true)
+    r, q = np.array([v for v, _ in steps]), np.array([v for _, v in steps])
+    opt = subset_optimum(X, Y, offs, lens, r, q, cols, False, order)
+    return subset_optimum(X, Y, offs, lens, r, q, cols, True, order) <= opt * (1 + 1e-9)
+
 
 def chain_cost(X, library, names, s, steps, summed):
     ys = [blocks(np.diff(library[k], axis=0, prepend=library[k][:1]), s) for k in names]
@@ -201,7 +229,8 @@ def compare(name, demo, library, true, found):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["synthetic", "long", "small", "optimum"])
+    ap.add_argument("what", choices=["synthetic", "long", "small", "optimum", "table"])
+    ap.add_argument("--choices", type=int, default=32, help="table: choices of one demonstration per class")
     ap.add_argument("--seeds", type=int, nargs="+", default=None)
     ap.add_argument("--shapes", type=int, default=24)
     ap.add_argument("--paths", nargs="+", default=["same", "any"])
@@ -227,6 +256,33 @@ def main():
                     n += 1
                     tally += compare(f"seed {seed} word {k}: default {shapes_right(w, seg):.3f}", w.demo, t,
                                      list(w.classes), found)
+    elif a.what == "table":
+        from pfcs import io
+        from pfcs.experiments import gripper_labels
+        from pfcs.features import invariant
+
+        data = io.load_table_setting()
+        truths = gripper_labels.all_truth(data)
+        chans = ("position", "gripper_log")
+        stems = {c: sorted(data.subtasks_of(c)) for c in data.classes}
+        rng = np.random.default_rng(0)
+        choices = [tuple(int(v) for v in rng.integers(0, 4, len(data.classes))) for _ in range(a.choices)]
+        both = lambda r: np.hstack([r["position"], r["gripper_log"]])  # noqa: E731
+        for task in sorted(truths):
+            true = [data.classes.index(c) for c in truths[task].classes]
+            hits = np.zeros(2, int)
+            for ch in choices:
+                ys = [both(data.channels(stems[c][ch[i]], chans)) for i, c in enumerate(data.classes)]
+                x, ys, _ = invariant(both(data.channels(task, chans)), ys, [slice(0, 3), slice(3, 4)])
+                s = max(1, min(len(y) for y in ys) // FRAMES_PER_TEMPLATE)
+                # columns: the position's changes (summed), its distance held and the gripper
+                changes = np.zeros(x.shape[1], np.bool_)
+                changes[:3] = True
+                for i, (steps, cols) in enumerate(((CLASSIC, np.zeros_like(changes)), (SUMMED, changes))):
+                    hits[i] += true_is_optimal(blocks(x, s), [blocks(y, s) for y in ys], steps, cols, true)
+            print(f"{task}: {len(choices)} choices of one demonstration per class, the true order the optimum in "
+                  f"{hits[0]} (the core's pattern) and {hits[1]} (summed)", flush=True)
+        return
     elif a.what == "optimum":
         from pfcs.experiments.handwriting import unused_template_words
 
@@ -236,13 +292,10 @@ def main():
                                               shapes_per_word=a.shapes, unused=3 if a.shapes > 3 else 1):
                 X, s = features(w.demo, t)
                 ys = [blocks(np.diff(t[k], axis=0, prepend=t[k][:1]), s) for k in t]
-                lens = np.array([len(y) for y in ys])
-                offs = np.r_[0, np.cumsum(lens)[:-1]]
                 n += 1
-                for i, (steps, summed) in enumerate(((CLASSIC, False), (SUMMED, True))):
-                    r, q = np.array([v for v, _ in steps]), np.array([v for _, v in steps])
-                    opt = subset_opt(X, np.concatenate(ys), offs, lens, r, q, summed)
-                    hits[i] += chain_cost(X, t, list(w.classes), s, steps, summed) <= opt * (1 + 1e-9)
+                d = X.shape[1]
+                for i, (steps, cols) in enumerate(((CLASSIC, np.zeros(d, np.bool_)), (SUMMED, np.ones(d, np.bool_)))):
+                    hits[i] += true_is_optimal(X, ys, steps, cols, [list(t).index(k) for k in w.classes])
             print(f"{a.shapes} shapes, through seed {seed}: {n} words, the true order the optimum in {hits[0]} "
                   f"(the core's pattern) and {hits[1]} (summed)", flush=True)
         return
