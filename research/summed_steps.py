@@ -43,6 +43,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
 import many_variations  # noqa: E402
+from segment_chain import blocks  # noqa: E402
 
 import pfcs  # noqa: E402
 
@@ -51,21 +52,30 @@ CLASSIC = ((1, 0), (1, 1), (1, 2))
 SUMMED = ((1, 0), (1, 1), (1, 2), (2, 1), (3, 1), (4, 1))
 
 
-def blocks(x, s):
-    """Block means of `s` rows, the last block shorter (as the core's ``block_mean``)."""
-    n = -(-len(x) // s)
-    cnt = np.full(n, float(s))
-    cnt[-1] = len(x) - (n - 1) * s
-    return np.add.reduceat(x, np.arange(0, len(x), s), axis=0) / cnt[:, None]
+@numba.njit(cache=True)
+def step_cost(X, Y, CX, CY, a, b, f, r, q, summed_col):
+    """What a step of the `r` blocks `a..b` onto frame `f` (having advanced `q` frames)
+    pays: in the columns of `summed_col` the squared distance of the blocks' summed changes
+    to the frames' (q = 0: the frame's own, r times), in the others each block's squared
+    distance to frame `f` (the core's comparison). `CX`, `CY`: cumulative sums of X, Y."""
+    acc = 0.0
+    for c in range(X.shape[1]):
+        if summed_col[c]:
+            want = (CY[f + 1, c] - CY[f + 1 - q, c]) if q > 0 else r * Y[f, c]
+            dx = (CX[b, c] - CX[a, c]) - want
+            acc += dx * dx
+        else:
+            for bb in range(a, b):
+                dx = X[bb, c] - Y[f, c]
+                acc += dx * dx
+    return acc
 
 
 @numba.njit(cache=True)
-def ordered_cost(X, Y, offs, lens, steps_r, steps_q, summed):
+def ordered_cost(X, Y, offs, lens, steps_r, steps_q, summed_col):
     """The least cost of the chain of the templates (frames `Y`, template p at `offs[p]`,
     `lens[p]` frames) in this order over the blocks `X`, each entered at its first frame and
-    left from its last. A step of r blocks and q frames into frame f pays, `summed`, the
-    squared distance of the r blocks' summed changes to the q frames' (q = 0: the frame's
-    own, r times), else that of the last block to frame f (the core's pattern)."""
+    left from its last; each step pays :func:`step_cost`."""
     n, d = X.shape
     F = Y.shape[0]
     INF = 1e300
@@ -90,14 +100,7 @@ def ordered_cost(X, Y, offs, lens, steps_r, steps_q, summed):
                     a = b - r
                     if a < 0:
                         continue
-                    acc = 0.0
-                    for c in range(d):
-                        if summed:
-                            want = (CY[f + 1, c] - CY[f + 1 - q, c]) if q > 0 else r * Y[f, c]
-                            dx = (CX[b, c] - CX[a, c]) - want
-                        else:
-                            dx = X[b - 1, c] - Y[f, c]
-                        acc += dx * dx
+                    acc = step_cost(X, Y, CX, CY, a, b, f, r, q, summed_col)
                     if q == 0:
                         prev = D[a, f]
                     elif j - q >= 0:
@@ -171,16 +174,7 @@ def subset_optimum(X, Y, offs, lens, steps_r, steps_q, summed_col, order_only, o
                             continue
                         if prev >= INF:
                             continue
-                        acc = 0.0
-                        for c in range(d):
-                            if summed_col[c]:
-                                want = (CY[f + 1, c] - CY[f + 1 - q, c]) if q > 0 else r * Y[f, c]
-                                dx = (CX[b, c] - CX[a, c]) - want
-                                acc += dx * dx
-                            else:
-                                for bb in range(a, b):
-                                    dx = X[bb, c] - Y[f, c]
-                                    acc += dx * dx
+                        acc = step_cost(X, Y, CX, CY, a, b, f, r, q, summed_col)
                         if prev + acc < best:
                             best = prev + acc
                     D[cur, mask, f] = best
@@ -206,7 +200,7 @@ def chain_cost(X, library, names, s, steps, summed):
     offs = np.r_[0, np.cumsum(lens)[:-1]]
     r = np.array([a for a, _ in steps])
     q = np.array([b for _, b in steps])
-    return ordered_cost(X, np.concatenate(ys), offs, lens, r, q, summed)
+    return ordered_cost(X, np.concatenate(ys), offs, lens, r, q, np.full(X.shape[1], summed))
 
 
 def features(demo, library):
