@@ -409,8 +409,7 @@ impl Warper {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<(Vec<WarpSegment>, f64)> {
-        let (segs, k, gap) = self.chain(demo, templates, classes)?;
-        Ok((scale_costs(segs, k)?, gap))
+        at_input_scale(self.chain(demo, templates, classes)?)
     }
 
     /// [`Warper::segment`] with `cost` and `runner_up` as computed, on the data scaled to
@@ -549,10 +548,14 @@ impl Warper {
     }
 }
 
-/// The costs of `segs` times `2^k`, exactly, or [`Error::WarpCostRange`].
-pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegment>> {
+/// A chain (its segments, the exponent `k` of its costs' scale and its gap, as
+/// [`Warper::chain`] gives it) with the costs times `2^k`, exactly, or
+/// [`Error::WarpCostRange`].
+pub(crate) fn at_input_scale(
+    (segs, k, gap): (Vec<WarpSegment>, i32, f64),
+) -> Result<(Vec<WarpSegment>, f64)> {
     if k == 0 {
-        return Ok(segs);
+        return Ok((segs, gap));
     }
     let back = |v: f64| {
         if v.is_finite() {
@@ -564,7 +567,8 @@ pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegm
             Ok(v) // inf: no other class fits; NaN: not computed
         }
     };
-    segs.into_iter()
+    let segs = segs
+        .into_iter()
         .map(|s| {
             Ok(WarpSegment {
                 cost: back(s.cost)?,
@@ -572,7 +576,8 @@ pub(crate) fn scale_costs(segs: Vec<WarpSegment>, k: i32) -> Result<Vec<WarpSegm
                 ..s
             })
         })
-        .collect()
+        .collect::<Result<_>>()?;
+    Ok((segs, gap))
 }
 
 pub(crate) fn no_alignment(

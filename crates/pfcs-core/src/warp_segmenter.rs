@@ -38,7 +38,7 @@ use crate::features::{invariant_scaled, max_columns, Features};
 use crate::pace::{changed_columns, own_advances};
 use crate::scale::{largest_abs, Scaler};
 use crate::warp::{
-    auto_stride, best_single, block_mean_scaled, check, prefix_costs, scale_costs, Occurrence,
+    at_input_scale, auto_stride, best_single, block_mean_scaled, check, prefix_costs, Occurrence,
     WarpSegment, Warper, AUTO_ADVANCE, MAX_ONCE_CLASSES,
 };
 
@@ -199,8 +199,7 @@ impl WarpSegmenter {
         templates: &[ArrayView2<f64>],
         classes: &[usize],
     ) -> Result<(Vec<WarpSegment>, f64)> {
-        let (segs, k, gap) = self.chain(demo, templates, classes)?;
-        Ok((scale_costs(segs, k)?, gap))
+        at_input_scale(self.chain(demo, templates, classes)?)
     }
 
     /// [`WarpSegmenter::segment_unscaled`] and the chain's gap to the optimum.
