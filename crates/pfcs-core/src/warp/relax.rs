@@ -44,8 +44,10 @@ use crate::cancel::Cancel;
 pub(super) const ROUNDS: usize = 40;
 
 /// Most rounds of [`Search::best`] in all, so a search that keeps finding slightly better
-/// chains still ends (ten times [`ROUNDS`]).
-pub(super) const MOST_ROUNDS: usize = 10 * ROUNDS;
+/// chains still ends: twice [`ROUNDS`], so a search that fits nothing (every round a
+/// little better, none close) costs at most twice a fixed count. Chosen with the late
+/// improvement above in view (round 64 < 80); ten times cost 3-4x on 50 random templates.
+pub(super) const MOST_ROUNDS: usize = 2 * ROUNDS;
 
 /// The rounds [`Search::certified`] may take before the exact `2^C` programme for `n_classes`
 /// classes: a round costs about two passes over the templates' rows (the priced repeat
@@ -501,7 +503,8 @@ mod tests {
                 assert!(full.run <= (full.last_better + ROUNDS).min(MOST_ROUNDS));
                 if !full.optimal {
                     open += 1;
-                    assert_eq!(full.run, full.last_better + ROUNDS, "{occ:?} seed {seed}");
+                    let end = (full.last_better + ROUNDS).min(MOST_ROUNDS);
+                    assert_eq!(full.run, end, "{occ:?} seed {seed}");
                 }
                 later += (cost(&full) < cost(&fixed)) as usize;
             }
