@@ -18,48 +18,43 @@ problems: from the unbounded automatic advance, 2026-12-23, until this was fixed
 2026-12-24 the script printed gaps of 100-2300 %).
 
 Measured (2-core VM, `RAYON_NUM_THREADS=1 python benches/warp_gap.py --n 6`; rounds of
-pricing and repair until 40 in a row find no better chain, then up to 3C neighbour swaps
-for "once"; with a fixed 40 rounds, before 2026-12-24, the same gaps except random 11
-once, 3.07 % mean and 0/6 exact: one instance is now solved exactly, and another's
-neighbour swaps, starting from a better chain, end 1.0 % higher; the other 178 of the 180
-instances give the same cost):
+pricing and repair until 40 in a row find no better chain, at most 80, or until the chain
+is within 1 % of its bound (the tolerance, 2026-12-24, fifth session), then up to 3C
+neighbour swaps for "once". Against the same rounds without the tolerance: the same
+except random 10 once, 0.55 % mean and 2/6 exact then, and random 11 once, 3.21 % and
+1/6: three instances stop within 1 % instead of reaching the optimum):
 
     kind          C mode      mean gap    max gap   exact  t exact  t relax
-    random        8 once         0.80%      3.59%   4/6     0.003s   0.004s
+    random        8 once         0.80%      3.59%   4/6     0.002s   0.002s
     random        8 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    random        9 once         0.29%      0.76%   3/6     0.008s   0.006s
+    random        9 once         0.29%      0.76%   3/6     0.005s   0.003s
     random        9 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    random       10 once         0.55%      1.54%   2/6     0.017s   0.008s
+    random       10 once         0.71%      1.54%   0/6     0.010s   0.003s
     random       10 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    random       11 once         3.21%      5.70%   1/6     0.032s   0.009s
-    random       11 subset       0.00%      0.00%   6/6     0.001s   0.000s
-    random       12 once         3.75%      6.23%   0/6     0.054s   0.010s
+    random       11 once         3.24%      5.70%   0/6     0.026s   0.006s
+    random       11 subset       0.00%      0.00%   6/6     0.000s   0.000s
+    random       12 once         3.75%      6.23%   0/6     0.051s   0.010s
     random       12 subset       0.00%      0.00%   6/6     0.000s   0.000s
     structured    8 once         0.00%      0.00%   6/6     0.003s   0.003s
     structured    8 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    structured    9 once         0.00%      0.00%   6/6     0.007s   0.003s
+    structured    9 once         0.00%      0.00%   6/6     0.008s   0.003s
     structured    9 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    structured   10 once         1.70%     10.23%   5/6     0.017s   0.005s
+    structured   10 once         1.70%     10.23%   5/6     0.017s   0.004s
     structured   10 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    structured   11 once         0.93%      5.59%   5/6     0.037s   0.007s
+    structured   11 once         0.93%      5.59%   5/6     0.025s   0.007s
     structured   11 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    structured   12 once         2.46%     13.15%   4/6     0.096s   0.009s
+    structured   12 once         2.46%     13.15%   4/6     0.080s   0.008s
     structured   12 subset       0.00%      0.00%   6/6     0.000s   0.000s
     noisy         8 once         0.00%      0.00%   6/6     0.002s   0.002s
     noisy         8 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    noisy         9 once         0.60%      3.62%   5/6     0.007s   0.003s
+    noisy         9 once         0.60%      3.62%   5/6     0.007s   0.002s
     noisy         9 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    noisy        10 once         0.00%      0.00%   6/6     0.016s   0.004s
+    noisy        10 once         0.00%      0.00%   6/6     0.012s   0.003s
     noisy        10 subset       0.00%      0.00%   6/6     0.000s   0.000s
-    noisy        11 once         0.82%      4.17%   4/6     0.025s   0.005s
+    noisy        11 once         0.82%      4.17%   4/6     0.017s   0.006s
     noisy        11 subset       0.00%      0.00%   6/6     0.000s   0.000s
     noisy        12 once         0.16%      0.93%   5/6     0.070s   0.007s
     noisy        12 subset       0.00%      0.00%   6/6     0.000s   0.000s
-
-"subset" met the exact optimum on every instance (the relaxed chain already used each
-class at most once, or the repair along its order found the optimum). "once" is harder: it
-must fit every template, also the two the structured task does not contain, and on random
-walks nothing fits; its gap is 0-4 % on average, up to 13 % on single instances.
 """
 from __future__ import annotations
 

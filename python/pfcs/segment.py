@@ -82,9 +82,10 @@ class Segmentation:
         ``metric="warp"``: how far the chain's total cost may be above the optimum of its
         problem, relative to it. 0 where the chain is exact (up to 12 sub-tasks, a given
         ``order``, ``mode="repeat"``); above 12 sub-tasks with the order unknown, ``(cost -
-        bound) / cost`` for the relaxation's best lower bound (1 where it has none). It
-        says whether the search found the optimum, not whether the optimum is the right
-        segmentation. ``nan`` for the paper's metrics.
+        bound) / cost`` for the relaxation's best lower bound (1 where it has none); the
+        search ends once it is at most 0.01, so a gap in (0, 0.01] is the search's own
+        tolerance. It says whether the search found the optimum, not whether the optimum
+        is the right segmentation. ``nan`` for the paper's metrics.
     unused : tuple of str
         The sub-tasks that label no sample, in the order of ``names``: a library's sub-tasks
         that the demonstration does not perform (``mode="subset"`` leaves them out; the

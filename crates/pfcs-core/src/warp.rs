@@ -401,8 +401,9 @@ impl Warper {
     /// its problem, relative to it: 0 where the chain is exact (a known order, `Repeat`, the
     /// `2^C` programme or its certified equal), else `(cost - bound) / cost` for the
     /// relaxation's best lower bound (above [`MAX_ONCE_CLASSES`] sub-tasks with the order
-    /// unknown), 1 where it has none. The gap says whether the search found the optimum,
-    /// not whether the optimum is the right segmentation.
+    /// unknown), 1 where it has none; the search ends once it is at most 0.01. The gap
+    /// says whether the search found the optimum, not whether the optimum is the right
+    /// segmentation.
     pub fn segment_with_gap(
         &self,
         demo: ArrayView2<f64>,

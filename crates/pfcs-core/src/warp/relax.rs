@@ -49,6 +49,14 @@ pub(super) const ROUNDS: usize = 40;
 /// improvement above in view (round 64 < 80); ten times cost 3-4x on 50 random templates.
 pub(super) const MOST_ROUNDS: usize = 2 * ROUNDS;
 
+/// [`Search::best`] ends once its chain is within this [`gap`] of the lower bound, i.e.
+/// costs at most 1% more than the optimum. Why: the objective itself does not separate
+/// chains that finely (where the default's chain was wrong on handwriting words, it cost
+/// 0.3-3.5% less than the true order's), while the rounds that close the last 1% of a gap
+/// were most of the search's time (on 24-shape words, 40-80 rounds against 2-18). Chosen
+/// on traces of those words and the 20-sub-task `chained` case, whose chains it keeps.
+pub(super) const GAP_TOLERANCE: f64 = 0.01;
+
 /// The rounds [`Search::certified`] may take before the exact `2^C` programme for `n_classes`
 /// classes: a round costs about two passes over the templates' rows (the priced repeat
 /// chain and its repair in a known order), the exact programme `2^(C-1)` of them, so these
@@ -100,7 +108,7 @@ impl Search<'_> {
     pub(super) fn best(&self) -> Option<(Segments, f64)> {
         let Rounds {
             mut best, bound, ..
-        } = self.rounds(MOST_ROUNDS, ROUNDS);
+        } = self.rounds(MOST_ROUNDS, ROUNDS, GAP_TOLERANCE);
         if self.occurrence == Occurrence::Once {
             if let Some(found) = best.take() {
                 best = Some(self.swap_search(found, bound));
@@ -118,7 +126,7 @@ impl Search<'_> {
     /// stands in for the `2^(C-1) C` rows of the exact programme; where it is not, the
     /// caller runs that.
     pub(super) fn certified(&self, max_rounds: usize) -> Option<Segments> {
-        match self.rounds(max_rounds, max_rounds) {
+        match self.rounds(max_rounds, max_rounds, 0.0) {
             Rounds {
                 best: Some((_, segs)),
                 optimal: true,
@@ -129,8 +137,9 @@ impl Search<'_> {
     }
 
     /// Up to `max_rounds` rounds of pricing and repair, ending after `patience` rounds in a
-    /// row without a better feasible chain.
-    fn rounds(&self, max_rounds: usize, patience: usize) -> Rounds {
+    /// row without a better feasible chain, or once the best chain's [`gap`] is at most
+    /// `tolerance` (0: only where it meets the bound, [`Rounds::optimal`]).
+    fn rounds(&self, max_rounds: usize, patience: usize, tolerance: f64) -> Rounds {
         let Search {
             occurrence,
             x,
@@ -209,12 +218,13 @@ impl Search<'_> {
                 }
             }
             let upper = best.as_ref().map_or(f64::INFINITY, |(b, _)| *b);
-            if upper - bound <= 1e-9 * upper.abs() {
-                // the feasible chain meets the lower bound: optimal
+            let optimal = upper - bound <= 1e-9 * upper.abs();
+            if optimal || gap(upper, bound) <= tolerance {
+                // the feasible chain meets the lower bound (optimal), or is close enough
                 return Rounds {
                     best,
                     bound,
-                    optimal: true,
+                    optimal,
                     run,
                     last_better,
                 };
@@ -494,8 +504,8 @@ mod tests {
             let each = vec![2; views.len()];
             for occ in [Occurrence::Once, Occurrence::Subset] {
                 let s = search(occ, &demo, &views, &classes, &cancel, &each);
-                let full = s.rounds(MOST_ROUNDS, ROUNDS);
-                let fixed = s.rounds(ROUNDS, ROUNDS);
+                let full = s.rounds(MOST_ROUNDS, ROUNDS, 0.0);
+                let fixed = s.rounds(ROUNDS, ROUNDS, 0.0);
                 let cost = |r: &Rounds| r.best.as_ref().unwrap().0;
                 // the same rounds first, so never worse than a fixed budget
                 assert!(cost(&full) <= cost(&fixed), "{occ:?} seed {seed}");
@@ -511,5 +521,42 @@ mod tests {
         }
         // some searches find their best chain after round ROUNDS, and some stay open
         assert!(later > 0 && open > later, "{later} later, {open} open");
+    }
+
+    #[test]
+    fn the_search_ends_once_its_chain_is_within_the_tolerance_of_its_bound() {
+        let cancel = Cancel::never();
+        let mut sooner = 0;
+        for seed in 0..30u64 {
+            let (demo, ys) = noisy_library(seed, 10 + (seed % 5) as usize);
+            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
+            let classes: Vec<usize> = (0..views.len()).collect();
+            let each = vec![2; views.len()];
+            for occ in [Occurrence::Once, Occurrence::Subset] {
+                let s = search(occ, &demo, &views, &classes, &cancel, &each);
+                let full = s.rounds(MOST_ROUNDS, ROUNDS, 0.0);
+                let near = s.rounds(MOST_ROUNDS, ROUNDS, GAP_TOLERANCE);
+                let cost = |r: &Rounds| r.best.as_ref().unwrap().0;
+                // the same rounds, cut short: never longer, never cheaper
+                assert!(
+                    near.run <= full.run && cost(&near) >= cost(&full),
+                    "{occ:?} {seed}"
+                );
+                if near.run < full.run {
+                    // it stopped at the tolerance: within 1% of the bound, and so of the
+                    // full search's chain (the bound is below the optimum)
+                    sooner += 1;
+                    assert!(
+                        gap(cost(&near), near.bound) <= GAP_TOLERANCE,
+                        "{occ:?} {seed}"
+                    );
+                    assert!(cost(&near) <= cost(&full) / (1.0 - GAP_TOLERANCE));
+                    assert!(near.run < (near.last_better + ROUNDS).min(MOST_ROUNDS));
+                } else {
+                    assert_eq!(cost(&near), cost(&full));
+                }
+            }
+        }
+        assert!(sooner > 0, "no search ended at the tolerance");
     }
 }
