@@ -493,70 +493,73 @@ mod tests {
         (demo, ys)
     }
 
-    #[test]
-    fn the_search_goes_on_while_it_finds_better_chains() {
+    /// `f` on the `Once` and the `Subset` search of each of 30 [`noisy_library`] cases
+    /// (10-14 performed pieces, seeds 0-29).
+    fn noisy_searches(mut f: impl FnMut(Occurrence, u64, &Search)) {
         let cancel = Cancel::never();
-        let (mut later, mut open) = (0, 0);
         for seed in 0..30u64 {
             let (demo, ys) = noisy_library(seed, 10 + (seed % 5) as usize);
             let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
             let classes: Vec<usize> = (0..views.len()).collect();
             let each = vec![2; views.len()];
             for occ in [Occurrence::Once, Occurrence::Subset] {
-                let s = search(occ, &demo, &views, &classes, &cancel, &each);
-                let full = s.rounds(MOST_ROUNDS, ROUNDS, 0.0);
-                let fixed = s.rounds(ROUNDS, ROUNDS, 0.0);
-                let cost = |r: &Rounds| r.best.as_ref().unwrap().0;
-                // the same rounds first, so never worse than a fixed budget
-                assert!(cost(&full) <= cost(&fixed), "{occ:?} seed {seed}");
-                // it ends `ROUNDS` after its last better chain (or earlier: optimal, no step)
-                assert!(full.run <= (full.last_better + ROUNDS).min(MOST_ROUNDS));
-                if !full.optimal {
-                    open += 1;
-                    let end = (full.last_better + ROUNDS).min(MOST_ROUNDS);
-                    assert_eq!(full.run, end, "{occ:?} seed {seed}");
-                }
-                later += (cost(&full) < cost(&fixed)) as usize;
+                f(
+                    occ,
+                    seed,
+                    &search(occ, &demo, &views, &classes, &cancel, &each),
+                );
             }
         }
+    }
+
+    #[test]
+    fn the_search_goes_on_while_it_finds_better_chains() {
+        let (mut later, mut open) = (0, 0);
+        noisy_searches(|occ, seed, s| {
+            let full = s.rounds(MOST_ROUNDS, ROUNDS, 0.0);
+            let fixed = s.rounds(ROUNDS, ROUNDS, 0.0);
+            let cost = |r: &Rounds| r.best.as_ref().unwrap().0;
+            // the same rounds first, so never worse than a fixed budget
+            assert!(cost(&full) <= cost(&fixed), "{occ:?} seed {seed}");
+            // it ends `ROUNDS` after its last better chain (or earlier: optimal, no step)
+            assert!(full.run <= (full.last_better + ROUNDS).min(MOST_ROUNDS));
+            if !full.optimal {
+                open += 1;
+                let end = (full.last_better + ROUNDS).min(MOST_ROUNDS);
+                assert_eq!(full.run, end, "{occ:?} seed {seed}");
+            }
+            later += (cost(&full) < cost(&fixed)) as usize;
+        });
         // some searches find their best chain after round ROUNDS, and some stay open
         assert!(later > 0 && open > later, "{later} later, {open} open");
     }
 
     #[test]
     fn the_search_ends_once_its_chain_is_within_the_tolerance_of_its_bound() {
-        let cancel = Cancel::never();
         let mut sooner = 0;
-        for seed in 0..30u64 {
-            let (demo, ys) = noisy_library(seed, 10 + (seed % 5) as usize);
-            let views: Vec<_> = ys.iter().map(|y| y.view()).collect();
-            let classes: Vec<usize> = (0..views.len()).collect();
-            let each = vec![2; views.len()];
-            for occ in [Occurrence::Once, Occurrence::Subset] {
-                let s = search(occ, &demo, &views, &classes, &cancel, &each);
-                let full = s.rounds(MOST_ROUNDS, ROUNDS, 0.0);
-                let near = s.rounds(MOST_ROUNDS, ROUNDS, GAP_TOLERANCE);
-                let cost = |r: &Rounds| r.best.as_ref().unwrap().0;
-                // the same rounds, cut short: never longer, never cheaper
+        noisy_searches(|occ, seed, s| {
+            let full = s.rounds(MOST_ROUNDS, ROUNDS, 0.0);
+            let near = s.rounds(MOST_ROUNDS, ROUNDS, GAP_TOLERANCE);
+            let cost = |r: &Rounds| r.best.as_ref().unwrap().0;
+            // the same rounds, cut short: never longer, never cheaper
+            assert!(
+                near.run <= full.run && cost(&near) >= cost(&full),
+                "{occ:?} {seed}"
+            );
+            if near.run < full.run {
+                // it stopped at the tolerance: within 1% of the bound, and so of the
+                // full search's chain (the bound is below the optimum)
+                sooner += 1;
                 assert!(
-                    near.run <= full.run && cost(&near) >= cost(&full),
+                    gap(cost(&near), near.bound) <= GAP_TOLERANCE,
                     "{occ:?} {seed}"
                 );
-                if near.run < full.run {
-                    // it stopped at the tolerance: within 1% of the bound, and so of the
-                    // full search's chain (the bound is below the optimum)
-                    sooner += 1;
-                    assert!(
-                        gap(cost(&near), near.bound) <= GAP_TOLERANCE,
-                        "{occ:?} {seed}"
-                    );
-                    assert!(cost(&near) <= cost(&full) / (1.0 - GAP_TOLERANCE));
-                    assert!(near.run < (near.last_better + ROUNDS).min(MOST_ROUNDS));
-                } else {
-                    assert_eq!(cost(&near), cost(&full));
-                }
+                assert!(cost(&near) <= cost(&full) / (1.0 - GAP_TOLERANCE));
+                assert!(near.run < (near.last_better + ROUNDS).min(MOST_ROUNDS));
+            } else {
+                assert_eq!(cost(&near), cost(&full));
             }
-        }
+        });
         assert!(sooner > 0, "no search ended at the tolerance");
     }
 }
