@@ -16,9 +16,10 @@
 //! 3. moves the prices by a subgradient step (`n_c - 1`, Polyak's step size towards the
 //!    best feasible cost, halved when the bound stops rising).
 //!
-//! It stops when the best feasible chain meets the bound (it is then optimal), when the
-//! relaxed chain is feasible with nothing left to move, after [`ROUNDS`] rounds without a
-//! better feasible chain, or after [`MOST_ROUNDS`] in all; with
+//! It stops when the best feasible chain meets the bound (it is then optimal) or is within
+//! [`GAP_TOLERANCE`] of it, when the relaxed chain is feasible with nothing left to move,
+//! after [`ROUNDS`] rounds without a better feasible chain, or after [`MOST_ROUNDS`] in
+//! all; with
 //! `Once` a chain still above the bound is then improved by swapping neighbours in its
 //! order (each swap one known-order pass, at most `3 C`). Where
 //! templates match their sub-tasks the unpriced repeat chain is already feasible and
