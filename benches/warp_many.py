@@ -52,7 +52,6 @@ def main():
             }
             gap = calls["default"]().gap  # also warms up
             acc = {}
-            print(f"seed {seed}: the default's gap {gap:.4f}")
         else:
             X, lib, order, truth = synthetic(seed)
             calls = {
@@ -69,7 +68,8 @@ def main():
                 f()
                 times[k].append(time.perf_counter() - t0)
         med = {k: statistics.median(v) for k, v in times.items()}
-        print(f"seed {seed}: T = {len(X)}, {len(lib)} templates" + ("" if args.nowhere else f", {len(order)} used"))
+        print(f"seed {seed}: T = {len(X)}, {len(lib)} templates"
+              + (f", the default's gap {gap:.4f}" if args.nowhere else f", {len(order)} used"))
         for k in calls:
             print(f"  {k:<13} {med[k] * 1e3:8.1f} ms  {med[k] / med['cos gaps']:6.2f}x cos gaps"
                   + ("" if args.nowhere else f"  accuracy {acc[k]:.4f}"))

@@ -72,20 +72,25 @@ def step_cost(X, Y, CX, CY, a, b, f, r, q, summed_col):
 
 
 @numba.njit(cache=True)
+def cumulative(A):
+    """`C[i] = A[0] + .. + A[i-1]` (C[0] = 0), row by row: a step's summed changes are
+    differences of two rows."""
+    C = np.zeros((A.shape[0] + 1, A.shape[1]))
+    for i in range(A.shape[0]):
+        C[i + 1] = C[i] + A[i]
+    return C
+
+
+@numba.njit(cache=True)
 def ordered_cost(X, Y, offs, lens, steps_r, steps_q, summed_col):
     """The least cost of the chain of the templates (frames `Y`, template p at `offs[p]`,
     `lens[p]` frames) in this order over the blocks `X`, each entered at its first frame and
     left from its last; each step pays :func:`step_cost`."""
-    n, d = X.shape
+    n = X.shape[0]
     F = Y.shape[0]
     INF = 1e300
     D = np.full((n + 1, F), INF)
-    CX = np.zeros((n + 1, d))
-    CY = np.zeros((F + 1, d))
-    for b in range(n):
-        CX[b + 1] = CX[b] + X[b]
-    for f in range(F):
-        CY[f + 1] = CY[f] + Y[f]
+    CX, CY = cumulative(X), cumulative(Y)
     T = len(offs)
     end = np.full((n + 1, T + 1), INF)  # end[b, p]: the first p templates done, blocks < b
     end[0, 0] = 0.0
@@ -123,7 +128,7 @@ def subset_optimum(X, Y, offs, lens, steps_r, steps_q, summed_col, order_only, o
     default's premise; with `order_only` only the chain in `order`, template indices): the
     exact `2^T` programme over (block, templates used, frame). Columns with `summed_col`
     pay the summed changes of a step; the others each block's distance to the frame."""
-    n, d = X.shape
+    n = X.shape[0]
     T = len(offs)
     M = 1 << T
     F = Y.shape[0]
@@ -132,11 +137,7 @@ def subset_optimum(X, Y, offs, lens, steps_r, steps_q, summed_col, order_only, o
     D = np.full((R, M, F), INF)
     end = np.full((n + 1, M), INF)
     end[0, 0] = 0.0
-    CX = np.zeros((n + 1, d)); CY = np.zeros((F + 1, d))
-    for b in range(n):
-        CX[b + 1] = CX[b] + X[b]
-    for f in range(F):
-        CY[f + 1] = CY[f] + Y[f]
+    CX, CY = cumulative(X), cumulative(Y)
     # with order_only, template p may run only with the templates before it in `order` done
     allowed = np.zeros((M, T), np.bool_)
     if order_only:
